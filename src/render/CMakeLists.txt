@@ -1,0 +1,1 @@
+# gk_render: filled by renderer work
