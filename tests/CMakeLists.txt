@@ -4,8 +4,8 @@ add_library(gk_catch_main OBJECT catch_main.cpp)
 target_link_libraries(gk_catch_main PUBLIC Catch2::Catch2)
 
 # One folder per library under src/, mirroring it.
-foreach(dir render denoise cli)
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-        add_subdirectory(${dir})
-    endif()
-endforeach()
+add_subdirectory(render)
+if(GK_BUILD_DENOISER)
+    add_subdirectory(denoise)
+    add_subdirectory(cli)
+endif()

@@ -14,8 +14,9 @@ using namespace OIIO;
 
 std::string temporary_sibling(const std::string& final_path)
 {
-    std::string dir  = Filesystem::parent_path(final_path);
-    std::string stem = Filesystem::filename(Filesystem::replace_extension(final_path, ""));
+    std::string dir = Filesystem::parent_path(final_path);
+    std::string stem =
+        Filesystem::filename(Filesystem::replace_extension(final_path, ""));
     std::string ext  = Filesystem::extension(final_path);
     std::string name = Strutil::fmt::format(".{}.tmp{}{}", stem, ::getpid(), ext);
     return dir.empty() ? name : dir + "/" + name;
@@ -24,8 +25,7 @@ std::string temporary_sibling(const std::string& final_path)
 bool commit_temporary(const std::string& temp_path, const std::string& final_path,
                       std::string& error)
 {
-    if (std::rename(temp_path.c_str(), final_path.c_str()) == 0)
-        return true;
+    if (std::rename(temp_path.c_str(), final_path.c_str()) == 0) return true;
     error = Strutil::fmt::format("cannot rename '{}' to '{}': {}", temp_path, final_path,
                                  std::strerror(errno));
     discard_temporary(temp_path);
@@ -40,8 +40,7 @@ void discard_temporary(const std::string& temp_path) noexcept
 bool directory_is_writable(const std::string& path, std::string& error)
 {
     std::string dir = Filesystem::parent_path(path);
-    if (dir.empty())
-        dir = ".";
+    if (dir.empty()) dir = ".";
     if (!Filesystem::is_directory(dir)) {
         error = Strutil::fmt::format("directory '{}' does not exist", dir);
         return false;
@@ -54,4 +53,4 @@ bool directory_is_writable(const std::string& path, std::string& error)
     return true;
 }
 
-}  // namespace gk
+} // namespace gk

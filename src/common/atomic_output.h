@@ -23,4 +23,4 @@ void discard_temporary(const std::string& temp_path) noexcept;
 /// refuse an unwritable output before hours of work, not as a guarantee).
 bool directory_is_writable(const std::string& path, std::string& error);
 
-}  // namespace gk
+} // namespace gk

@@ -25,10 +25,10 @@ private:
     std::string label_;
     long long total_;
     bool enabled_;
-    std::atomic<long long> done_{ 0 };
+    std::atomic<long long> done_{0};
     std::mutex draw_mutex_;
     std::chrono::steady_clock::time_point start_, last_draw_;
     bool finished_ = false;
 };
 
-}  // namespace gk
+} // namespace gk

@@ -14,15 +14,16 @@ int edit_distance(std::string_view a, std::string_view b)
         row[0]       = int(i);
         for (size_t j = 1; j <= b.size(); ++j) {
             int above = row[j];
-            row[j]    = std::min({ row[j] + 1, row[j - 1] + 1,
-                                   diagonal + (a[i - 1] == b[j - 1] ? 0 : 1) });
-            diagonal  = above;
+            row[j]    = std::min(
+                   {row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+            diagonal = above;
         }
     }
     return row[b.size()];
 }
 
-std::string closest_spelling(std::string_view word, const std::vector<std::string>& candidates)
+std::string closest_spelling(std::string_view word,
+                             const std::vector<std::string>& candidates)
 {
     std::string best;
     int best_distance = std::max<int>(2, int(word.size()) / 3) + 1;
@@ -36,10 +37,11 @@ std::string closest_spelling(std::string_view word, const std::vector<std::strin
     return best;
 }
 
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates)
+std::string did_you_mean(std::string_view word,
+                         const std::vector<std::string>& candidates)
 {
     std::string best = closest_spelling(word, candidates);
     return best.empty() ? std::string() : "; did you mean '" + best + "'?";
 }
 
-}  // namespace gk
+} // namespace gk

@@ -12,9 +12,11 @@ int edit_distance(std::string_view a, std::string_view b);
 
 /// The candidate closest to `word`, or "" when nothing is close enough to be a
 /// plausible typo (distance more than a third of the word, at least 2).
-std::string closest_spelling(std::string_view word, const std::vector<std::string>& candidates);
+std::string closest_spelling(std::string_view word,
+                             const std::vector<std::string>& candidates);
 
 /// "; did you mean 'x'?" or "" -- ready to append to an error message.
-std::string did_you_mean(std::string_view word, const std::vector<std::string>& candidates);
+std::string did_you_mean(std::string_view word,
+                         const std::vector<std::string>& candidates);
 
-}  // namespace gk
+} // namespace gk

@@ -1,10 +1,9 @@
 # Thin mains over the libraries in src/.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gkrender.cpp)
-    add_executable(gkrender gkrender.cpp)
-    target_link_libraries(gkrender PRIVATE gk_render)
-    install(TARGETS gkrender RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gkdenoise.cpp)
+add_executable(gkrender gkrender.cpp)
+target_link_libraries(gkrender PRIVATE gk_render)
+install(TARGETS gkrender RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(GK_BUILD_DENOISER)
     add_executable(gkdenoise gkdenoise.cpp)
     target_link_libraries(gkdenoise PRIVATE gk_cli)
     install(TARGETS gkdenoise RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,34 @@
+// Writes a Film as OpenEXR: one flat multi-layer file (through OIIO) and
+// optionally one deep scanline file (through the OpenEXR deep API). Channel
+// names and meanings are documented in docs/aovs.md.
+#pragma once
+
+#include <string>
+
+#include "film.h"
+
+namespace gk {
+
+struct OutputMetadata {
+    std::string scene;
+    int spp               = 0;
+    uint64_t seed         = 0;
+    double render_seconds = 0;
+    bool transparent      = false;
+};
+
+struct FlatOutputOptions {
+    bool half_colour        = false; // colour layers as half; data layers stay float
+    std::string compression = "zip";
+};
+
+/// Each writer goes to a temporary sibling and renames it into place; on
+/// failure it returns false with `error` set and leaves no file behind.
+bool write_flat_exr(const Film& film, const std::string& path, const OutputMetadata& meta,
+                    const FlatOutputOptions& options, std::string& error);
+bool write_deep_exr(const Film& film, const std::string& path, const OutputMetadata& meta,
+                    std::string& error);
+/// An sRGB 8-bit preview of the beauty, for people who would rather look.
+bool write_preview_png(const Film& film, const std::string& path, std::string& error);
+
+} // namespace gk

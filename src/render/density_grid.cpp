@@ -1,0 +1,145 @@
+#include "density_grid.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <nanovdb/util/OpenToNanoVDB.h>
+#include <openvdb/io/File.h>
+
+#include <OpenImageIO/strutil.h>
+
+namespace gk {
+
+using OIIO::Strutil::fmt::format;
+
+namespace {
+
+int floor_div(int a, int b)
+{
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+} // namespace
+
+DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
+{
+    openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+    if (active.empty())
+        throw std::runtime_error(
+            format("grid '{}' has no active voxels", grid.getName()));
+    float min_value = 0, max_value = 0;
+    grid.evalMinMax(min_value, max_value);
+    if (min_value < 0)
+        throw std::runtime_error(
+            format("grid '{}' has negative density {} (densities must be >= 0)",
+                   grid.getName(), min_value));
+    max_density_ = std::max(max_value, grid.background());
+
+    handle_ = nanovdb::openToNanoVDB(grid);
+    nano_   = handle_.grid<float>();
+    if (!nano_)
+        throw std::runtime_error(
+            format("grid '{}' did not convert to NanoVDB", grid.getName()));
+
+    // Trilinear lookups reach one voxel beyond the last active voxel.
+    auto lo       = active.min().asVec3s() - openvdb::Vec3s(1);
+    auto hi       = active.max().asVec3s() + openvdb::Vec3s(1);
+    index_bounds_ = nanovdb::BBox<nanovdb::Vec3f>(nanovdb::Vec3f(lo.x(), lo.y(), lo.z()),
+                                                  nanovdb::Vec3f(hi.x(), hi.y(), hi.z()));
+    world_bounds_.makeEmpty();
+    for (int corner = 0; corner < 8; ++corner) {
+        nanovdb::Vec3f c((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                         (corner & 4) ? hi.z() : lo.z());
+        nanovdb::Vec3f w = nano_->indexToWorldF(c);
+        world_bounds_.extendBy(Vec3(w[0], w[1], w[2]));
+    }
+    build_majorants(grid);
+}
+
+void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
+{
+    // Cells cover the index bounds plus one voxel of slack on each side, so a
+    // lookup that rounding places just outside still finds a conservative cell.
+    nanovdb::Coord lo(int(std::floor(index_bounds_.min()[0])) - 1,
+                      int(std::floor(index_bounds_.min()[1])) - 1,
+                      int(std::floor(index_bounds_.min()[2])) - 1);
+    nanovdb::Coord hi(int(std::ceil(index_bounds_.max()[0])) + 1,
+                      int(std::ceil(index_bounds_.max()[1])) + 1,
+                      int(std::ceil(index_bounds_.max()[2])) + 1);
+    for (int a = 0; a < 3; ++a) {
+        cell_min_[a]   = floor_div(lo[a], kCellSize);
+        cell_count_[a] = floor_div(hi[a], kCellSize) - cell_min_[a] + 1;
+    }
+    majorants_.assign(size_t(cell_count_[0]) * cell_count_[1] * cell_count_[2],
+                      std::max(0.0f, grid.background()));
+
+    // A trilinear sample inside cell [8c, 8c+8) reads voxels 8c .. 8c+8; with
+    // one voxel more on the low side for rounding of the sample position, a
+    // voxel v bounds cells ceil((v-8)/8) = floor((v-1)/8) .. floor((v+1)/8).
+    for (auto it = grid.cbeginValueOn(); it; ++it) {
+        float value = *it;
+        if (value <= 0) continue;
+        openvdb::CoordBBox box = it.getBoundingBox();
+        int c0[3], c1[3];
+        for (int a = 0; a < 3; ++a) {
+            c0[a] = std::max(floor_div(box.min()[a] - 1, kCellSize), cell_min_[a]) -
+                    cell_min_[a];
+            c1[a] = std::min(floor_div(box.max()[a] + 1, kCellSize),
+                             cell_min_[a] + cell_count_[a] - 1) -
+                    cell_min_[a];
+        }
+        for (int z = c0[2]; z <= c1[2]; ++z)
+            for (int y = c0[1]; y <= c1[1]; ++y)
+                for (int x = c0[0]; x <= c1[0]; ++x) {
+                    float& m =
+                        majorants_[(size_t(z) * cell_count_[1] + y) * cell_count_[0] + x];
+                    m = std::max(m, value);
+                }
+    }
+}
+
+float DensityGrid::majorant(const nanovdb::Coord& cell_origin) const
+{
+    int index[3];
+    for (int a = 0; a < 3; ++a) {
+        index[a] = floor_div(cell_origin[a], kCellSize) - cell_min_[a];
+        if (index[a] < 0 || index[a] >= cell_count_[a])
+            return max_density_; // outside the table: fall back to the global bound
+    }
+    return majorants_[(size_t(index[2]) * cell_count_[1] + index[1]) * cell_count_[0] +
+                      index[0]];
+}
+
+openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,
+                                          const std::string& grid_name)
+{
+    openvdb::initialize();
+    openvdb::io::File file(path);
+    try {
+        file.open();
+    } catch (const openvdb::Exception& e) {
+        throw std::runtime_error(
+            format("cannot open OpenVDB file '{}': {}", path, e.what()));
+    }
+    std::vector<std::string> names;
+    for (auto it = file.beginName(); it != file.endName(); ++it)
+        names.push_back(it.gridName());
+    if (std::find(names.begin(), names.end(), grid_name) == names.end()) {
+        file.close();
+        throw std::runtime_error(
+            format("'{}' has no grid '{}' (grids: {}); set \"grid\" in the "
+                   "scene's medium",
+                   path, grid_name, OIIO::Strutil::join(names, ", ")));
+    }
+    openvdb::GridBase::Ptr base = file.readGrid(grid_name);
+    file.close();
+    auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+    if (!grid)
+        throw std::runtime_error(
+            format("grid '{}' in '{}' is of type {}, not a float density grid", grid_name,
+                   path, base->valueType()));
+    return grid;
+}
+
+} // namespace gk

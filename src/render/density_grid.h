@@ -1,0 +1,57 @@
+// A density grid for rendering: the OpenVDB grid converted to NanoVDB for fast
+// read-only lookups, plus a coarse grid of majorants for free-flight sampling.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nanovdb/NanoVDB.h>
+#include <nanovdb/util/GridHandle.h>
+#include <openvdb/openvdb.h>
+
+#include "geometry.h"
+
+namespace gk {
+
+class DensityGrid {
+public:
+    /// Majorant cells are aligned with NanoVDB leaf nodes (8^3 voxels), which
+    /// NanoVDB's HDDA walks natively.
+    static constexpr int kCellSize = 8;
+
+    /// Converts `grid`; throws std::runtime_error on a grid that cannot be
+    /// rendered (empty, negative densities).
+    explicit DensityGrid(const openvdb::FloatGrid& grid);
+
+    const nanovdb::FloatGrid& nano() const { return *nano_; }
+    /// World-space box that contains every point of non-zero density.
+    const Box3& world_bounds() const { return world_bounds_; }
+    /// Index-space box (voxel centres are at integers) of the same support.
+    const nanovdb::BBox<nanovdb::Vec3f>& index_bounds() const { return index_bounds_; }
+    float max_density() const { return max_density_; }
+
+    /// Upper bound of the trilinearly interpolated density anywhere in the
+    /// cell whose origin (a multiple of kCellSize) is `cell_origin`.
+    float majorant(const nanovdb::Coord& cell_origin) const;
+
+private:
+    void build_majorants(const openvdb::FloatGrid& grid);
+
+    nanovdb::GridHandle<nanovdb::HostBuffer> handle_;
+    const nanovdb::FloatGrid* nano_ = nullptr;
+    Box3 world_bounds_;
+    nanovdb::BBox<nanovdb::Vec3f> index_bounds_;
+    float max_density_ = 0;
+    nanovdb::Coord cell_min_;   // first cell index
+    nanovdb::Coord cell_count_; // cells per axis
+    std::vector<float> majorants_;
+};
+
+/// Reads grid `grid_name` from an OpenVDB file. Throws std::runtime_error with a
+/// message naming the file, and listing the grids it has when `grid_name` is
+/// missing or not a float grid.
+openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,
+                                          const std::string& grid_name);
+
+} // namespace gk

@@ -1,0 +1,104 @@
+// A heterogeneous medium from a NanoVDB density grid: sigma_t = scale * density.
+// Lookups run in the grid's index space; the ray parameter stays in world
+// units because the index-space direction is left unnormalised.
+#pragma once
+
+#include <nanovdb/util/HDDA.h>
+#include <nanovdb/util/Ray.h>
+#include <nanovdb/util/SampleFromVoxels.h>
+
+#include "density_grid.h"
+#include "medium.h"
+
+namespace gk {
+
+class GridMedium {
+public:
+    GridMedium(std::shared_ptr<const DensityGrid> grid, float density_scale,
+               const RGB& albedo, float g, float surface_density)
+        : grid_(std::move(grid)), density_scale_(density_scale), albedo_(albedo),
+          phase_(g), surface_density_(surface_density)
+    {
+    }
+
+    Box3 bounds() const { return grid_->world_bounds(); }
+    const HGPhaseFunction& phase() const { return phase_; }
+    RGB albedo() const { return albedo_; }
+    const DensityGrid& grid() const { return *grid_; }
+    float density_scale() const { return density_scale_; }
+
+    class Sampler {
+    public:
+        explicit Sampler(const GridMedium& m)
+            : m_(m), accessor_(m.grid_->nano().getAccessor()), trilinear_(accessor_)
+        {
+        }
+        // The sampler keeps a reference to accessor_: never copy or move.
+        Sampler(const Sampler&)            = delete;
+        Sampler& operator=(const Sampler&) = delete;
+
+        float density(const Vec3& p_world)
+        {
+            return trilinear_(m_.grid_->nano().worldToIndexF(to_nano(p_world)));
+        }
+        float sigma_t(const Vec3& p_world)
+        {
+            return m_.density_scale_ * density(p_world);
+        }
+
+        /// Walks the majorant cells along the ray with NanoVDB's HDDA.
+        template <typename F>
+        bool for_each_majorant(const Ray& ray, float t0, float t1, F&& f)
+        {
+            IndexRay iray = index_ray(ray, t0, t1);
+            if (!iray.clip(m_.grid_->index_bounds())) return true;
+            nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
+            do {
+                float seg_begin = hdda.time(), seg_end = hdda.next();
+                float sigma_maj = m_.density_scale_ * m_.grid_->majorant(hdda.voxel());
+                if (seg_end > seg_begin &&
+                    !f(MajorantSegment{seg_begin, seg_end, sigma_maj}))
+                    return false;
+            } while (hdda.step());
+            return true;
+        }
+
+        /// Deterministic search for the first point with density >=
+        /// surface_density: skips cells whose majorant is below it, marches
+        /// the rest in half-voxel steps, then bisects the crossing.
+        bool find_surface(const Ray& ray, float t0, float t1, float& t_hit,
+                          Vec3& gradient);
+
+        /// World-space gradient: per-voxel central differences, trilinearly
+        /// interpolated (paper section 2.3), then mapped to world space.
+        Vec3 density_gradient(const Vec3& p_world);
+
+    private:
+        using IndexRay = nanovdb::Ray<float>;
+        static nanovdb::Vec3f to_nano(const Vec3& v)
+        {
+            return nanovdb::Vec3f(v.x, v.y, v.z);
+        }
+        IndexRay index_ray(const Ray& ray, float t0, float t1) const
+        {
+            const auto& g = m_.grid_->nano();
+            return IndexRay(g.worldToIndexF(to_nano(ray.origin)),
+                            g.worldToIndexDirF(to_nano(ray.direction)), t0, t1);
+        }
+        float central_difference(const nanovdb::Coord& ijk, int axis);
+
+        const GridMedium& m_;
+        nanovdb::FloatGrid::AccessorType accessor_;
+        nanovdb::SampleFromVoxels<nanovdb::FloatGrid::AccessorType, 1, true> trilinear_;
+    };
+    Sampler sampler() const { return Sampler(*this); }
+
+private:
+    std::shared_ptr<const DensityGrid> grid_;
+    float density_scale_;
+    RGB albedo_;
+    HGPhaseFunction phase_;
+    float surface_density_;
+};
+
+} // namespace gk

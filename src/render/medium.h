@@ -1,0 +1,89 @@
+// The medium interface (after pbrt-v4's base/medium.h) and the generic
+// free-flight walker over majorant segments.
+//
+// A medium type M provides
+//   Box3 bounds() const;                       world-space support
+//   const HGPhaseFunction& phase() const;
+//   RGB albedo() const;                        sigma_s / sigma_t, RGB
+//   M::Sampler sampler() const;                per-thread lookup state with
+//     float sigma_t(const Vec3& p);            extinction at a world point
+//     template <class F> bool for_each_majorant(const Ray&, float t0, float t1, F&& f);
+//         calls f(MajorantSegment) front to back while f returns true;
+//         returns false when f stopped the walk
+//     bool find_surface(const Ray&, float t0, float t1, float& t, Vec3& gradient);
+//         first point where the density reaches the surface threshold
+//
+// Media are grey in extinction and RGB in albedo, so a single majorant serves
+// all three channels and the albedo is applied as path throughput.
+#pragma once
+
+#include "geometry.h"
+#include "phase.h"
+#include "rng.h"
+
+namespace gk {
+
+struct MajorantSegment {
+    float t0, t1;    // world distances along the ray
+    float sigma_maj; // upper bound of sigma_t on [t0, t1)
+};
+
+/// Samples tentative collisions with rate sigma_maj along [t_begin, t_end)
+/// (pbrt-v4's SampleT_maj). For each, calls `on_collision(t, sigma_t,
+/// sigma_maj)`; a false return stops the walk. Returns true when the ray
+/// reached t_end without being stopped.
+template <typename MediumSampler, typename OnCollision>
+bool sample_t_maj(MediumSampler& medium, const Ray& ray, float t_begin, float t_end,
+                  Rng& rng, OnCollision&& on_collision)
+{
+    return medium.for_each_majorant(ray, t_begin, t_end, [&](const MajorantSegment& seg) {
+        if (seg.sigma_maj <= 0) return true; // empty space: nothing can collide here
+        float t = seg.t0;
+        for (;;) {
+            t -= std::log1p(-rng.uniform()) / seg.sigma_maj;
+            if (t >= seg.t1) return true;
+            if (!on_collision(t, medium.sigma_t(ray.at(t)), seg.sigma_maj)) return false;
+        }
+    });
+}
+
+/// Delta tracking: distance to the first real collision, or false when the
+/// ray leaves [t_begin, t_end) first. Unbiased for any majorant >= sigma_t.
+template <typename MediumSampler>
+bool sample_free_flight(MediumSampler& medium, const Ray& ray, float t_begin, float t_end,
+                        Rng& rng, float& t_collision)
+{
+    bool escaped = sample_t_maj(medium, ray, t_begin, t_end, rng,
+                                [&](float t, float sigma_t, float sigma_maj) {
+                                    if (rng.uniform() * sigma_maj < sigma_t) {
+                                        t_collision = t;
+                                        return false;
+                                    }
+                                    return true;
+                                });
+    return !escaped;
+}
+
+/// Ratio tracking (Novak et al. 2014) with Russian roulette once the estimate
+/// is small, so long shadow rays through thick media end early but unbiased.
+template <typename MediumSampler>
+float ratio_tracking_transmittance(MediumSampler& medium, const Ray& ray, float t_begin,
+                                   float t_end, Rng& rng)
+{
+    float transmittance = 1;
+    sample_t_maj(medium, ray, t_begin, t_end, rng,
+                 [&](float, float sigma_t, float sigma_maj) {
+                     transmittance *= 1 - sigma_t / sigma_maj;
+                     if (transmittance < 0.1f) {
+                         if (rng.uniform() < 0.5f) {
+                             transmittance = 0;
+                             return false;
+                         }
+                         transmittance *= 2;
+                     }
+                     return true;
+                 });
+    return transmittance;
+}
+
+} // namespace gk

@@ -1,0 +1,286 @@
+#include "scene.h"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/strutil.h>
+#include <nlohmann/json.hpp>
+
+#include "common/spelling.h"
+
+namespace gk {
+
+using nlohmann::json;
+using OIIO::Strutil::fmt::format;
+
+namespace {
+
+/// Reads one JSON object and remembers which keys were read, so that every
+/// key the file has but we never asked for is reported (Mitsuba's rule:
+/// an unreferenced property is an error, not silently ignored).
+class ObjectReader {
+public:
+    ObjectReader(const json& object, std::string path, const std::string& file)
+        : object_(object), path_(std::move(path)), file_(file)
+    {
+        if (!object_.is_object()) fail(path_, "must be a JSON object");
+    }
+    ~ObjectReader() noexcept(false)
+    {
+        if (std::uncaught_exceptions()) return;
+        std::vector<std::string> known(read_.begin(), read_.end());
+        for (auto it = object_.begin(); it != object_.end(); ++it)
+            if (!read_.count(it.key()))
+                fail(key_path(it.key()), "unknown key" + did_you_mean(it.key(), known));
+    }
+
+    bool has(const std::string& key)
+    {
+        read_.insert(key);
+        return object_.contains(key);
+    }
+    const json& at(const std::string& key) { return object_.at(key); }
+    std::string key_path(const std::string& key) const
+    {
+        return path_.empty() ? key : path_ + "." + key;
+    }
+    [[noreturn]] void fail(const std::string& key_path, const std::string& what) const
+    {
+        throw SceneError(format("{}: '{}': {}", file_, key_path, what));
+    }
+
+    template <typename T>
+    void read(const std::string& key, T& value)
+    {
+        if (!has(key)) return;
+        try {
+            at(key).get_to(value);
+        } catch (const json::exception&) {
+            fail(key_path(key), format("has the wrong type ({})", at(key).dump()));
+        }
+    }
+    void read_vec3(const std::string& key, Vec3& value)
+    {
+        if (!has(key)) return;
+        const json& v = at(key);
+        if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
+            !v[2].is_number())
+            fail(key_path(key),
+                 format("must be an array of 3 numbers, not {}", v.dump()));
+        value = Vec3(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
+    }
+    /// A colour may be written as one grey number or as [r, g, b].
+    void read_rgb(const std::string& key, RGB& value)
+    {
+        if (has(key) && at(key).is_number())
+            value = RGB(at(key).get<float>());
+        else
+            read_vec3(key, value);
+    }
+
+private:
+    const json& object_;
+    std::string path_;
+    const std::string& file_;
+    std::set<std::string> read_;
+};
+
+void read_camera(const json& j, const std::string& file, CameraDesc& cam)
+{
+    ObjectReader r(j, "camera", file);
+    r.read_vec3("position", cam.position);
+    r.read_vec3("target", cam.target);
+    r.read_vec3("up", cam.up);
+    r.read("fov", cam.fov_degrees);
+    if (r.has("resolution")) {
+        std::vector<int> res;
+        r.read("resolution", res);
+        if (res.size() != 2) r.fail("camera.resolution", "must be [width, height]");
+        cam.width  = res[0];
+        cam.height = res[1];
+    }
+}
+
+void read_medium(const json& j, const std::string& file, MediumDesc& m)
+{
+    ObjectReader r(j, "medium", file);
+    r.read("type", m.type);
+    if (m.type != "vdb" && m.type != "homogeneous")
+        r.fail("medium.type",
+               format("'{}' is not a medium type (vdb, homogeneous)", m.type));
+    if (m.type == "vdb") {
+        r.read("vdb", m.vdb_path);
+        if (m.vdb_path.empty())
+            r.fail("medium.vdb", "is required: the OpenVDB file with the density grid");
+        if (!OIIO::Filesystem::path_is_absolute(m.vdb_path))
+            m.vdb_path = OIIO::Filesystem::parent_path(file).empty()
+                             ? m.vdb_path
+                             : OIIO::Filesystem::parent_path(file) + "/" + m.vdb_path;
+        r.read("grid", m.grid);
+    } else {
+        Vec3 lo = m.bounds.min, hi = m.bounds.max;
+        if (r.has("bounds")) {
+            const json& b = r.at("bounds");
+            if (!b.is_array() || b.size() != 2)
+                r.fail("medium.bounds", "must be [[xmin,ymin,zmin],[xmax,ymax,zmax]]");
+            ObjectReader lohi(json{{"min", b[0]}, {"max", b[1]}}, "medium.bounds", file);
+            lohi.read_vec3("min", lo);
+            lohi.read_vec3("max", hi);
+        }
+        m.bounds = Box3(lo, hi);
+        r.read("density", m.density);
+    }
+    r.read("density_scale", m.density_scale);
+    r.read_rgb("albedo", m.albedo);
+    r.read("g", m.g);
+    r.read("surface_density", m.surface_density);
+}
+
+void read_lights(const json& j, const std::string& file, Lights& lights)
+{
+    if (!j.is_array())
+        throw SceneError(format("{}: 'lights': must be an array of light objects", file));
+    lights = Lights();
+    for (size_t i = 0; i < j.size(); ++i) {
+        std::string path = format("lights[{}]", i);
+        ObjectReader r(j[i], path, file);
+        std::string type;
+        r.read("type", type);
+        if (type == "directional") {
+            DirectionalLight light{Vec3(0, -1, 0), RGB(1)};
+            r.read_vec3("direction", light.direction);
+            r.read_rgb("irradiance", light.irradiance);
+            if (light.direction.length() == 0)
+                r.fail(path + ".direction", "must not be the zero vector");
+            light.direction.normalize();
+            lights.directional.push_back(light);
+        } else if (type == "environment") {
+            RGB radiance(1);
+            r.read_rgb("radiance", radiance);
+            lights.environment.radiance += radiance;
+            lights.environment.present = true;
+        } else {
+            r.fail(path + ".type",
+                   format("'{}' is not a light type (directional, environment)", type));
+        }
+    }
+}
+
+void read_render(const json& j, const std::string& file, RenderSettings& s)
+{
+    ObjectReader r(j, "render", file);
+    r.read("spp", s.spp);
+    r.read("max_depth", s.max_depth);
+    r.read("seed", s.seed);
+    std::string background = s.transparent ? "transparent" : "visible";
+    r.read("background", background);
+    if (background != "visible" && background != "transparent")
+        r.fail("render.background",
+               format("'{}' must be \"visible\" or \"transparent\"", background));
+    s.transparent = background == "transparent";
+}
+
+json parse_json_file(const std::string& path)
+{
+    std::ifstream in(path);
+    if (!in) throw SceneError(format("cannot open scene file '{}'", path));
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+        return json::parse(text.str());
+    } catch (const json::parse_error& e) {
+        // nlohmann reports a byte offset; users want the line.
+        std::string s = text.str();
+        size_t upto   = std::min<size_t>(e.byte, s.size());
+        int line      = 1 + int(std::count(s.begin(), s.begin() + long(upto), '\n'));
+        throw SceneError(format("{}:{}: invalid JSON: {}", path, line, e.what()));
+    }
+}
+
+void require(bool ok, const std::string& what)
+{
+    if (!ok) throw SceneError(what);
+}
+
+} // namespace
+
+SceneDesc load_scene_file(const std::string& path)
+{
+    json root = parse_json_file(path);
+    SceneDesc desc;
+    desc.name = path;
+    {
+        ObjectReader r(root, "", path);
+        if (r.has("camera")) read_camera(r.at("camera"), path, desc.camera);
+        if (!r.has("medium")) r.fail("medium", "is required");
+        read_medium(r.at("medium"), path, desc.medium);
+        if (r.has("lights")) read_lights(r.at("lights"), path, desc.lights);
+        if (r.has("render")) read_render(r.at("render"), path, desc.render);
+    }
+    validate_scene(desc);
+    return desc;
+}
+
+void validate_scene(const SceneDesc& d)
+{
+    const std::string& f = d.name;
+    const CameraDesc& c  = d.camera;
+    require(c.width >= 1 && c.height >= 1 && c.width <= 65536 && c.height <= 65536,
+            format("{}: resolution {}x{} is out of range (1..65536 per axis)", f, c.width,
+                   c.height));
+    require(c.fov_degrees > 0 && c.fov_degrees < 180,
+            format("{}: 'camera.fov' {} must be in (0, 180) degrees", f, c.fov_degrees));
+    require((c.target - c.position).length() > 0,
+            format("{}: camera position and target coincide", f));
+    require(((c.target - c.position) % c.up).length() > 0,
+            format("{}: 'camera.up' is parallel to the view direction", f));
+    const MediumDesc& m = d.medium;
+    require(m.g > -1 && m.g < 1, format("{}: 'medium.g' {} must be in (-1, 1)", f, m.g));
+    for (int i = 0; i < 3; ++i)
+        require(
+            m.albedo[i] >= 0 && m.albedo[i] <= 1,
+            format("{}: 'medium.albedo' component {} must be in [0, 1]", f, m.albedo[i]));
+    require(m.density_scale >= 0,
+            format("{}: 'medium.density_scale' {} must be >= 0", f, m.density_scale));
+    require(m.density >= 0, format("{}: 'medium.density' {} must be >= 0", f, m.density));
+    require(m.surface_density > 0,
+            format("{}: 'medium.surface_density' {} must be > 0", f, m.surface_density));
+    for (const auto& light : d.lights.directional)
+        require(light.irradiance.x >= 0 && light.irradiance.y >= 0 &&
+                    light.irradiance.z >= 0,
+                format("{}: directional irradiance must be >= 0", f));
+    const RGB& env = d.lights.environment.radiance;
+    require(env.x >= 0 && env.y >= 0 && env.z >= 0,
+            format("{}: environment radiance must be >= 0", f));
+    require(d.render.spp >= 1 && d.render.spp <= 1 << 20,
+            format("{}: spp {} must be in 1..1048576", f, d.render.spp));
+    require(d.render.max_depth >= 1,
+            format("{}: max_depth {} must be >= 1", f, d.render.max_depth));
+}
+
+Scene make_scene(const SceneDesc& desc)
+{
+    validate_scene(desc);
+    const MediumDesc& m = desc.medium;
+    auto build_medium   = [&]() -> Medium {
+        if (m.type == "homogeneous")
+            return HomogeneousMedium(m.bounds, m.density * m.density_scale, m.albedo,
+                                       m.g);
+        openvdb::FloatGrid::Ptr grid = m.grid_data;
+        try {
+            if (!grid) grid = read_density_grid(m.vdb_path, m.grid);
+            return GridMedium(std::make_shared<DensityGrid>(*grid), m.density_scale,
+                                m.albedo, m.g, m.surface_density);
+        } catch (const SceneError&) {
+            throw;
+        } catch (const std::exception& e) {
+            throw SceneError(e.what());
+        }
+    };
+    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(), desc.lights,
+                 desc.render};
+}
+
+} // namespace gk

@@ -1,0 +1,162 @@
+// The volumetric path tracer (after Mitsuba 3's volpath and pbrt-v4's
+// VolPathIntegrator, specialised to one grey-extinction medium in vacuum).
+// Each block of the path loop is a function: free-flight sampling, emitter
+// sampling, termination, phase sampling; shadow transmittance is ratio
+// tracking (medium.h).
+#pragma once
+
+#include "lights.h"
+#include "medium.h"
+
+namespace gk {
+
+/// What one camera sample brings back.
+struct CameraSampleResult {
+    RGB direct{0};   // after exactly one scattering event, or background
+    RGB indirect{0}; // after two or more scattering events
+    bool collided              = false; // the camera ray scattered in the medium
+    float first_collision      = 0;     // distance of that first collision
+    bool escaped_to_background = false;
+    bool hit_surface           = false; // AOVs: the deterministic surface probe
+    float surface_distance     = 0;
+    Vec3 surface_gradient{0};
+};
+
+struct PathSettings {
+    int max_depth           = 1000; // maximum number of scattering events
+    bool background_visible = true;
+    int rr_start_depth      = 3; // Russian roulette from this many scatterings
+};
+
+template <typename MediumT>
+class VolPath {
+public:
+    using Sampler = typename MediumT::Sampler;
+
+    VolPath(const MediumT& medium, const Lights& lights, const PathSettings& settings)
+        : medium_(medium), lights_(lights), settings_(settings), bounds_(medium.bounds())
+    {
+    }
+
+    CameraSampleResult trace(const Ray& camera_ray, Sampler& sampler, Rng& rng) const
+    {
+        CameraSampleResult result;
+        probe_surface(camera_ray, sampler, result);
+        Ray ray              = camera_ray;
+        RGB beta             = RGB(1); // path throughput
+        int depth            = 0;      // scattering events so far
+        float last_phase_pdf = 0;
+        for (;;) {
+            float t_collision;
+            if (!sample_free_flight_in_bounds(ray, sampler, rng, t_collision)) {
+                add_escaped(depth, beta, last_phase_pdf, result);
+                return result;
+            }
+            if (depth == 0) {
+                result.collided        = true;
+                result.first_collision = t_collision;
+            }
+            ++depth;
+            beta *= medium_.albedo();
+            Vec3 p  = ray.at(t_collision);
+            Vec3 wo = -ray.direction;
+            contribution(depth, result) += beta * sample_emitters(p, wo, sampler, rng);
+            if (should_terminate(depth, beta, rng)) return result;
+            PhaseSample ps = medium_.phase().sample(wo, rng.uniform(), rng.uniform());
+            // HG is sampled exactly, so f/pdf = 1 and beta is unchanged.
+            last_phase_pdf = ps.pdf;
+            ray            = Ray{p, ps.wi};
+        }
+    }
+
+private:
+    static RGB& contribution(int depth, CameraSampleResult& r)
+    {
+        return depth <= 1 ? r.direct : r.indirect;
+    }
+
+    /// Mask, gradient and depth AOVs: deterministic, independent of the
+    /// random walk so that they are noise-free.
+    void probe_surface(const Ray& ray, Sampler& sampler, CameraSampleResult& r) const
+    {
+        float t0, t1;
+        if (intersect_box(bounds_, ray, kInfty, t0, t1))
+            r.hit_surface =
+                sampler.find_surface(ray, t0, t1, r.surface_distance, r.surface_gradient);
+        if (r.hit_surface) {
+            float len          = r.surface_gradient.length();
+            r.surface_gradient = len > 0 ? r.surface_gradient / len : Vec3(0);
+        }
+    }
+
+    // --- free-flight sampling ---------------------------------------------
+    bool sample_free_flight_in_bounds(const Ray& ray, Sampler& sampler, Rng& rng,
+                                      float& t_collision) const
+    {
+        float t0, t1;
+        if (!intersect_box(bounds_, ray, kInfty, t0, t1)) return false;
+        return sample_free_flight(sampler, ray, t0, t1, rng, t_collision);
+    }
+
+    float transmittance(const Vec3& p, const Vec3& w, Sampler& sampler, Rng& rng) const
+    {
+        Ray shadow{p, w};
+        float t0, t1;
+        if (!intersect_box(bounds_, shadow, kInfty, t0, t1)) return 1;
+        return ratio_tracking_transmittance(sampler, shadow, t0, t1, rng);
+    }
+
+    // --- escape: the environment, MIS-weighted against emitter sampling ----
+    void add_escaped(int depth, const RGB& beta, float phase_pdf,
+                     CameraSampleResult& r) const
+    {
+        if (!lights_.environment.present) return;
+        if (depth == 0) {
+            r.escaped_to_background = true;
+            if (settings_.background_visible) r.direct += lights_.environment.radiance;
+            return;
+        }
+        float weight = power_heuristic(phase_pdf, kUniformSpherePdf);
+        contribution(depth, r) += beta * lights_.environment.radiance * weight;
+    }
+
+    // --- emitter sampling (next-event estimation) --------------------------
+    RGB sample_emitters(const Vec3& p, const Vec3& wo, Sampler& sampler, Rng& rng) const
+    {
+        const HGPhaseFunction& phase = medium_.phase();
+        RGB radiance(0);
+        for (const DirectionalLight& light : lights_.directional) {
+            Vec3 wi = -light.direction;
+            float f = phase.eval(wo, wi);
+            if (f > 0)
+                radiance += light.irradiance * (f * transmittance(p, wi, sampler, rng));
+        }
+        if (lights_.environment.present) {
+            Vec3 wi      = sample_uniform_sphere(rng.uniform(), rng.uniform());
+            float f      = phase.eval(wo, wi);
+            float weight = power_heuristic(kUniformSpherePdf, phase.pdf(wo, wi));
+            radiance +=
+                lights_.environment.radiance *
+                (f * weight / kUniformSpherePdf * transmittance(p, wi, sampler, rng));
+        }
+        return radiance;
+    }
+
+    // --- termination: depth limit and Russian roulette ---------------------
+    bool should_terminate(int depth, RGB& beta, Rng& rng) const
+    {
+        if (depth >= settings_.max_depth) return true;
+        if (depth < settings_.rr_start_depth) return false;
+        float survive = std::min(1.0f, max_component(beta));
+        if (rng.uniform() >= survive) return true;
+        beta /= survive;
+        return false;
+    }
+
+    const MediumT& medium_;
+    const Lights& lights_;
+    PathSettings settings_;
+    Box3 bounds_;
+};
+
+} // namespace gk

@@ -1,0 +1,238 @@
+// gkrender: an unbiased volumetric path tracer for OpenVDB media that writes
+// the EXR AOVs gkdenoise needs. A thin main over src/render.
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <map>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/strutil.h>
+#include <openvdb/io/File.h>
+
+#include "common/atomic_output.h"
+#include "common/spelling.h"
+#include "gk/version.h"
+#include "render/aov_output.h"
+#include "render/procedural_scenes.h"
+#include "render/renderer.h"
+
+using namespace gk;
+namespace Strutil = OIIO::Strutil;
+
+namespace {
+
+const char* kUsage = R"(gkrender )" GK_VERSION_STRING
+                     R"( -- unbiased volumetric path tracer for OpenVDB media
+
+Usage: gkrender [--scene cloud|smoke|FILE.json] -o OUT.exr [options]
+
+Renders one participating medium (delta tracking against a DDA-walked
+majorant grid, ratio-tracked shadow rays, next-event estimation to every
+light, MIS with phase sampling for the environment) and writes one
+multi-layer EXR with the AOVs the denoiser reads:
+  R,G,B,A  direct.*  indirect.*  mask.Y  gradient.XYZ  depth.Z
+  variance.RGB  indirect_variance.RGB          (see docs/aovs.md)
+
+Scene
+  --scene NAME|FILE    built-in 'cloud' (default) or 'smoke', or a JSON scene
+                       file (docs/scene-format.md)
+  --res WxH            image size (overrides the scene)
+  --spp N              samples per pixel
+  --seed N             random seed; same seed, same image, any thread count
+  --max-depth N        maximum number of scattering events
+  --transparent        escaping camera rays are transparent (premultiplied
+                       RGB, A = medium opacity) instead of seeing the sky
+
+Output
+  -o FILE.exr          flat multi-layer EXR (written to a temporary, renamed)
+  --deep FILE.exr      also a deep scanline EXR binning light by depth
+  --deep-bins N        depth bins per pixel for --deep (default 16)
+  --half               colour layers as half float (data layers stay float)
+  --compression NAME   EXR compression (default zip)
+  --preview FILE.png   sRGB preview of the beauty
+  --write-vdb FILE     write the scene's density grid as OpenVDB and exit
+
+Other
+  --threads N          worker threads (default: all cores)
+  -q                   quiet: no progress bar, no summary
+  --help               this text
+
+Examples
+  gkrender --scene cloud --spp 64 -o cloud.exr --preview cloud.png
+  gkrender --scene shot.json --res 960x540 --deep shot_deep.exr -o shot.exr
+)";
+
+struct Options {
+    std::string scene       = "cloud", output, deep_output, preview, write_vdb,
+                compression = "zip";
+    int width = 0, height = 0, spp = 0, max_depth = 0, threads = 0, deep_bins = 16;
+    long long seed   = -1;
+    bool transparent = false, quiet = false, half = false;
+};
+
+[[noreturn]] void fail(const std::string& message)
+{
+    std::fprintf(stderr, "gkrender: %s\n", message.c_str());
+    std::exit(1);
+}
+
+int parse_int(const std::string& flag, const std::string& text, int lo, int hi)
+{
+    // string_is_int accepts only a whole, well-formed integer.
+    int value = Strutil::string_is_int(text) ? Strutil::stoi(text) : lo - 1;
+    if (!Strutil::string_is_int(text) || value < lo || value > hi)
+        fail(Strutil::fmt::format("{} expects an integer in {}..{}, not '{}'", flag, lo,
+                                  hi, text));
+    return value;
+}
+
+Options parse_command_line(int argc, char** argv)
+{
+    Options o;
+    using Handler = std::function<void(const std::string&)>;
+    std::map<std::string, std::pair<bool, Handler>> flags = {
+        {"--scene", {true, [&](const std::string& v) { o.scene = v; }}},
+        {"--res",
+         {true,
+          [&](const std::string& v) {
+              auto parts = Strutil::splits(v, "x");
+              if (parts.size() != 2)
+                  fail("--res expects WxH, for example 400x400, not '" + v + "'");
+              o.width  = parse_int("--res", parts[0], 1, 65536);
+              o.height = parse_int("--res", parts[1], 1, 65536);
+          }}},
+        {"--spp",
+         {true,
+          [&](const std::string& v) { o.spp = parse_int("--spp", v, 1, 1 << 20); }}},
+        {"--seed",
+         {true,
+          [&](const std::string& v) { o.seed = parse_int("--seed", v, 0, 2147483647); }}},
+        {"--max-depth",
+         {true,
+          [&](const std::string& v) {
+              o.max_depth = parse_int("--max-depth", v, 1, 1 << 20);
+          }}},
+        {"--threads",
+         {true,
+          [&](const std::string& v) { o.threads = parse_int("--threads", v, 0, 4096); }}},
+        {"--deep-bins",
+         {true,
+          [&](const std::string& v) {
+              o.deep_bins = parse_int("--deep-bins", v, 1, 1024);
+          }}},
+        {"-o", {true, [&](const std::string& v) { o.output = v; }}},
+        {"--deep", {true, [&](const std::string& v) { o.deep_output = v; }}},
+        {"--preview", {true, [&](const std::string& v) { o.preview = v; }}},
+        {"--write-vdb", {true, [&](const std::string& v) { o.write_vdb = v; }}},
+        {"--compression", {true, [&](const std::string& v) { o.compression = v; }}},
+        {"--transparent", {false, [&](const std::string&) { o.transparent = true; }}},
+        {"--half", {false, [&](const std::string&) { o.half = true; }}},
+        {"-q", {false, [&](const std::string&) { o.quiet = true; }}},
+        {"--help",
+         {false,
+          [&](const std::string&) {
+              std::fputs(kUsage, stdout);
+              std::exit(0);
+          }}},
+    };
+    std::vector<std::string> names;
+    for (const auto& f : flags)
+        names.push_back(f.first);
+    for (int i = 1; i < argc; ++i) {
+        std::string arg = argv[i];
+        auto it         = flags.find(arg);
+        if (it == flags.end())
+            fail("unknown option '" + arg + "'" + did_you_mean(arg, names) +
+                 " (see --help)");
+        std::string value;
+        if (it->second.first) {
+            if (i + 1 >= argc) fail(arg + " needs a value (see --help)");
+            value = argv[++i];
+        }
+        it->second.second(value);
+    }
+    if (o.output.empty() && o.write_vdb.empty())
+        fail("no output: pass -o FILE.exr (see --help)");
+    return o;
+}
+
+SceneDesc load_scene(const Options& o)
+{
+    SceneDesc desc = Strutil::ends_with(o.scene, ".json") ? load_scene_file(o.scene)
+                                                          : builtin_scene(o.scene);
+    if (o.width > 0) {
+        desc.camera.width  = o.width;
+        desc.camera.height = o.height;
+    }
+    if (o.spp > 0) desc.render.spp = o.spp;
+    if (o.seed >= 0) desc.render.seed = uint64_t(o.seed);
+    if (o.max_depth > 0) desc.render.max_depth = o.max_depth;
+    if (o.transparent) desc.render.transparent = true;
+    validate_scene(desc);
+    return desc;
+}
+
+void write_vdb(const SceneDesc& desc, const std::string& path)
+{
+    openvdb::FloatGrid::Ptr grid = desc.medium.grid_data;
+    if (!grid) grid = read_density_grid(desc.medium.vdb_path, desc.medium.grid);
+    std::string temp = temporary_sibling(path), error;
+    openvdb::io::File file(temp);
+    file.write({grid});
+    file.close();
+    if (!commit_temporary(temp, path, error)) fail(error);
+}
+
+void check_writable(const std::string& path)
+{
+    std::string error;
+    if (!path.empty() && !directory_is_writable(path, error))
+        fail("cannot write '" + path + "': " + error);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    Options o = parse_command_line(argc, argv);
+    for (const std::string* path : {&o.output, &o.deep_output, &o.preview, &o.write_vdb})
+        check_writable(*path);
+    try {
+        SceneDesc desc = load_scene(o);
+        if (!o.write_vdb.empty()) {
+            write_vdb(desc, o.write_vdb);
+            if (o.output.empty()) return 0;
+        }
+        Scene scene = make_scene(desc);
+        RenderOptions ro;
+        ro.threads   = o.threads;
+        ro.progress  = !o.quiet;
+        ro.deep      = !o.deep_output.empty();
+        ro.deep_bins = o.deep_bins;
+        auto start   = std::chrono::steady_clock::now();
+        Film film    = render(scene, ro);
+        double secs =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                .count();
+
+        OutputMetadata meta{desc.name, desc.render.spp, desc.render.seed, secs,
+                            desc.render.transparent};
+        std::string error;
+        if (!write_flat_exr(film, o.output, meta, {o.half, o.compression}, error))
+            fail(error);
+        if (ro.deep && !write_deep_exr(film, o.deep_output, meta, error)) fail(error);
+        if (!o.preview.empty() && !write_preview_png(film, o.preview, error)) fail(error);
+        if (!o.quiet)
+            std::fprintf(
+                stderr,
+                "gkrender: %s %dx%d, %d spp in %.2fs (%.0f camera paths/s) -> %s\n",
+                desc.name.c_str(), film.width, film.height, desc.render.spp, secs,
+                double(film.width) * film.height * desc.render.spp / secs,
+                o.output.c_str());
+    } catch (const SceneError& e) {
+        fail(e.what());
+    } catch (const std::exception& e) {
+        fail(e.what());
+    }
+    return 0;
+}
