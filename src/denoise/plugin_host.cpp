@@ -1,0 +1,420 @@
+#include "denoise/plugin_host.h"
+
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <set>
+#include <sstream>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/strutil.h>
+#include <OpenImageIO/sysutil.h>
+
+#include "common/spelling.h"
+
+namespace gk {
+
+namespace {
+
+constexpr const char* kModuleSuffix  = ".so";
+constexpr const char* kVariantSuffix = ".x86-64-v3"; // before kModuleSuffix
+
+/// The plugins' x86-64-v3 build needs AVX2 and FMA (libgcc also checks that
+/// the OS saves the YMM state). GKDENOISE_FORCE_BASELINE=1 forces the
+/// baseline build, to measure or to rule the variant out.
+bool use_v3_variant()
+{
+#if defined(__x86_64__) && defined(__GNUC__)
+    const char* force = std::getenv("GKDENOISE_FORCE_BASELINE");
+    if (force && *force && std::string(force) != "0") return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+    return false;
+#endif
+}
+
+bool ends_with(const std::string& s, const std::string& suffix)
+{
+    return s.size() > suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string strip_suffix(const std::string& s, const std::string& suffix)
+{
+    return s.substr(0, s.size() - suffix.size());
+}
+
+/// The two builds of one plugin found in one directory.
+struct ModuleFiles {
+    std::string baseline, variant;
+};
+
+/// Collects NAME.so and NAME.x86-64-v3.so files in `dir`.
+void scan_directory(const std::string& dir, std::map<std::string, ModuleFiles>& found)
+{
+    std::vector<std::string> entries;
+    if (!OIIO::Filesystem::get_directory_entries(dir, entries)) return;
+    for (const std::string& path : entries) {
+        const std::string file = OIIO::Filesystem::filename(path);
+        if (!ends_with(file, kModuleSuffix) || !OIIO::Filesystem::is_regular(path))
+            continue;
+        const std::string stem = strip_suffix(file, kModuleSuffix);
+        if (ends_with(stem, kVariantSuffix))
+            found[strip_suffix(stem, kVariantSuffix)].variant = path;
+        else
+            found[stem].baseline = path;
+    }
+}
+
+std::string join(const std::vector<std::string>& items, const char* separator)
+{
+    return OIIO::Strutil::join(items, separator);
+}
+
+/// Shortest decimal that reads back as `v` (no trailing zeros).
+std::string format_number(double v)
+{
+    std::ostringstream s;
+    s.precision(15);
+    s << v;
+    return s.str();
+}
+
+std::string type_name(gkd_param_type type)
+{
+    return type == GKD_PARAM_INT ? "int" : "float";
+}
+
+/// "(0, 64]" or "[1, 32]".
+std::string range_text(const gkd_param_desc& p)
+{
+    return (p.min_exclusive ? "(" : "[") + format_number(p.min_value) + ", " +
+           format_number(p.max_value) + "]";
+}
+
+bool in_range(const gkd_param_desc& p, double v)
+{
+    const bool above_min = p.min_exclusive ? v > p.min_value : v >= p.min_value;
+    return above_min && v <= p.max_value;
+}
+
+/// The whole of `text` as a finite number; ints must be integers.
+bool parse_value(const std::string& text, gkd_param_type type, double& value)
+{
+    const char* begin = text.data();
+    const char* end   = begin + text.size();
+    if (type == GKD_PARAM_INT) {
+        long long i    = 0;
+        auto [ptr, ec] = std::from_chars(begin, end, i);
+        value          = double(i);
+        return ec == std::errc() && ptr == end && !text.empty();
+    }
+    auto [ptr, ec] = std::from_chars(begin, end, value);
+    return ec == std::errc() && ptr == end && !text.empty() && std::isfinite(value);
+}
+
+std::vector<std::string> parameter_names(const gkd_filter_plugin& d)
+{
+    std::vector<std::string> names;
+    for (int i = 0; i < d.num_params; ++i)
+        names.push_back(d.params[i].name);
+    return names;
+}
+
+/// Checks one declared parameter; "" when it is sound.
+std::string check_param_desc(const gkd_param_desc& p)
+{
+    if (!p.name || !*p.name) return "a parameter has no name";
+    const std::string name = p.name;
+    if (p.type != GKD_PARAM_FLOAT && p.type != GKD_PARAM_INT)
+        return "parameter '" + name + "' has an unknown type " +
+               std::to_string(int(p.type));
+    if (!(p.min_value <= p.max_value))
+        return "parameter '" + name + "' has an empty range " + range_text(p);
+    if (!in_range(p, p.default_value))
+        return "parameter '" + name + "' has default " + format_number(p.default_value) +
+               " outside its range " + range_text(p);
+    if (p.type == GKD_PARAM_INT && p.default_value != std::floor(p.default_value))
+        return "int parameter '" + name + "' has a fractional default " +
+               format_number(p.default_value);
+    return "";
+}
+
+/// Checks what the host relies on before it calls the plugin; "" when sound.
+std::string check_descriptor(const gkd_filter_plugin& d, const std::string& file_name)
+{
+    if (d.api_version != GKD_FILTER_API_VERSION)
+        return "was built for filter API version " + std::to_string(d.api_version) +
+               ", but this gkdenoise uses version " +
+               std::to_string(GKD_FILTER_API_VERSION) +
+               "; rebuild the plugin against this gkdenoise's "
+               "<gkdenoise/filter_plugin.h>";
+    if (!d.name || !d.run || !d.summary || !d.help)
+        return "has a descriptor without a name, summary, help or run function";
+    if (d.name != file_name)
+        return "declares the name '" + std::string(d.name) + "' but its file is named '" +
+               file_name + "'; rename one of them";
+    if (d.num_params < 0 || (d.num_params > 0 && !d.params))
+        return "has a broken parameter table";
+    std::set<std::string> seen;
+    for (int i = 0; i < d.num_params; ++i) {
+        std::string problem = check_param_desc(d.params[i]);
+        if (problem.empty() && !seen.insert(d.params[i].name).second)
+            problem =
+                "parameter '" + std::string(d.params[i].name) + "' is declared twice";
+        if (!problem.empty()) return problem;
+    }
+    return "";
+}
+
+/// Pixels with a NaN or Inf component take the mean of their finite 3x3
+/// neighbours (zero if none), so that one bad sample cannot spread
+/// through a window. Returns how many pixels were repaired.
+size_t repair_nonfinite(std::vector<float>& lab, int width, int height)
+{
+    auto finite = [&](size_t i) {
+        return std::isfinite(lab[3 * i]) && std::isfinite(lab[3 * i + 1]) &&
+               std::isfinite(lab[3 * i + 2]);
+    };
+    std::vector<size_t> bad;
+    for (size_t i = 0, n = size_t(width) * height; i < n; ++i)
+        if (!finite(i)) bad.push_back(i);
+    std::vector<float> replacement(3 * bad.size(), 0.0f);
+    for (size_t k = 0; k < bad.size(); ++k) {
+        const int x = int(bad[k] % width), y = int(bad[k] / width);
+        int count = 0;
+        for (int ny = std::max(0, y - 1); ny <= std::min(height - 1, y + 1); ++ny)
+            for (int nx = std::max(0, x - 1); nx <= std::min(width - 1, x + 1); ++nx) {
+                const size_t j = size_t(ny) * width + nx;
+                if (!finite(j)) continue;
+                for (int c = 0; c < 3; ++c)
+                    replacement[3 * k + c] += lab[3 * j + c];
+                ++count;
+            }
+        for (int c = 0; c < 3 && count; ++c)
+            replacement[3 * k + c] /= float(count);
+    }
+    for (size_t k = 0; k < bad.size(); ++k)
+        std::copy_n(&replacement[3 * k], 3, &lab[3 * bad[k]]);
+    return bad.size();
+}
+
+/// Unit vectors stay, anything else becomes unit length or, if it has
+/// no usable direction (zero, tiny, NaN, Inf), zero: the plugin contract.
+void normalise_gradients(std::vector<float>& g)
+{
+    for (size_t i = 0; i < g.size(); i += 3) {
+        const double len   = std::sqrt(double(g[i]) * g[i] + double(g[i + 1]) * g[i + 1] +
+                                       double(g[i + 2]) * g[i + 2]);
+        const double scale = (std::isfinite(len) && len > 1e-12) ? 1.0 / len : 0.0;
+        for (int c = 0; c < 3; ++c)
+            g[i + c] = float(g[i + c] * scale);
+    }
+}
+
+} // namespace
+
+FilterPlugin::~FilterPlugin()
+{
+    if (handle_) dlclose(handle_);
+}
+
+bool FilterPlugin::resolve_params(const ParamStrings& given, std::vector<double>& values,
+                                  std::string& error) const
+{
+    const gkd_filter_plugin& d              = *desc_;
+    const std::vector<std::string> declared = parameter_names(d);
+    for (const auto& [name, text] : given)
+        if (std::find(declared.begin(), declared.end(), name) == declared.end()) {
+            error = "filter '" + name_ + "' has no parameter '" + name + "'" +
+                    did_you_mean(name, declared) +
+                    " (parameters: " + join(declared, ", ") + ")";
+            return false;
+        }
+    values.assign(d.num_params, 0.0);
+    for (int i = 0; i < d.num_params; ++i) {
+        const gkd_param_desc& p = d.params[i];
+        const auto it           = given.find(p.name);
+        if (it == given.end()) {
+            values[i] = p.default_value;
+            continue;
+        }
+        const std::string where = "filter '" + name_ + "': " + p.name + "=" + it->second;
+        if (!parse_value(it->second, p.type, values[i])) {
+            error = where + " is not " +
+                    (p.type == GKD_PARAM_INT ? "an integer" : "a finite number");
+            return false;
+        }
+        if (!in_range(p, values[i])) {
+            error =
+                where + " is out of range; " + p.name + " must lie in " + range_text(p);
+            return false;
+        }
+    }
+    return true;
+}
+
+bool FilterPlugin::run(int width, int height, const float* lab, const float* gradient,
+                       float* out, const std::vector<double>& params, int nthreads,
+                       std::string& error) const
+{
+    const gkd_filter_plugin& d = *desc_;
+    if (int(params.size()) != d.num_params) {
+        error = "filter '" + name_ + "' takes " + std::to_string(d.num_params) +
+                " parameters, got " + std::to_string(params.size()) +
+                "; pass them through resolve_params";
+        return false;
+    }
+    if (width <= 0 || height <= 0) {
+        error = "filter '" + name_ + "': empty image";
+        return false;
+    }
+    if (d.needs_gradient && !gradient) {
+        error = "filter '" + name_ + "' needs a gradient layer";
+        return false;
+    }
+    // The plugins are promised finite Lab values and unit-or-zero gradients.
+    const size_t n = size_t(width) * height * 3;
+    std::vector<float> repaired_lab(lab, lab + n);
+    repair_nonfinite(repaired_lab, width, height);
+    std::vector<float> unit_gradient;
+    if (d.needs_gradient) {
+        unit_gradient.assign(gradient, gradient + n);
+        normalise_gradients(unit_gradient);
+    }
+
+    char message[1024] = "";
+    gkd_filter_job job{};
+    job.width      = width;
+    job.height     = height;
+    job.lab        = repaired_lab.data();
+    job.gradient   = d.needs_gradient ? unit_gradient.data() : nullptr;
+    job.out        = out;
+    job.params     = params.data();
+    job.nthreads   = nthreads;
+    job.error      = message;
+    job.error_size = sizeof(message);
+    if (d.run(&job) != 0) {
+        error = message[0] ? std::string(message)
+                           : "filter '" + name_ + "' failed without saying why";
+        return false;
+    }
+    return true;
+}
+
+std::string FilterPlugin::help_text() const
+{
+    const gkd_filter_plugin& d = *desc_;
+    std::vector<std::vector<std::string>> rows{
+        {"name", "type", "default", "range", "description"}};
+    for (int i = 0; i < d.num_params; ++i) {
+        const gkd_param_desc& p = d.params[i];
+        rows.push_back({p.name, type_name(p.type), format_number(p.default_value),
+                        range_text(p), p.help ? p.help : ""});
+    }
+    std::vector<size_t> widths(rows[0].size(), 0);
+    for (const auto& row : rows)
+        for (size_t c = 0; c < row.size(); ++c)
+            widths[c] = std::max(widths[c], row[c].size());
+
+    std::ostringstream text;
+    text << d.name << ": " << d.summary << "\n\n"
+         << d.help << "\n\nParameters ("
+         << "--denoise:filter=" << d.name << ":NAME=VALUE):\n";
+    for (const auto& row : rows) {
+        text << " ";
+        for (size_t c = 0; c + 1 < row.size(); ++c)
+            text << " " << row[c] << std::string(widths[c] - row[c].size() + 1, ' ');
+        text << " " << row.back() << "\n";
+    }
+    text << "\nModule: " << path_ << "\n";
+    return text.str();
+}
+
+std::vector<std::string> PluginRegistry::default_search_path()
+{
+    std::vector<std::string> path;
+    // Empty and relative entries are skipped: they would make what gets
+    // loaded depend on the current directory.
+    if (const char* env = std::getenv("GKDENOISE_PLUGIN_PATH"))
+        for (const std::string& dir : OIIO::Strutil::splits(env, ":"))
+            if (!dir.empty() && OIIO::Filesystem::path_is_absolute(dir))
+                path.push_back(dir);
+    const std::string program = OIIO::Sysutil::this_program_path();
+    if (!program.empty()) {
+        const std::string bin_dir = OIIO::Filesystem::parent_path(program);
+        path.push_back(bin_dir + "/../" GK_PLUGIN_SUBDIR);
+    }
+    return path;
+}
+
+PluginRegistry::PluginRegistry(std::vector<std::string> search_path)
+    : search_path_(std::move(search_path))
+{
+    const bool v3 = use_v3_variant();
+    for (const std::string& dir : search_path_) {
+        std::map<std::string, ModuleFiles> found;
+        scan_directory(dir, found);
+        for (const auto& [name, files] : found) {
+            const std::string& chosen =
+                (v3 && !files.variant.empty()) ? files.variant : files.baseline;
+            if (!chosen.empty())
+                files_.emplace(name, chosen); // an earlier directory wins
+        }
+    }
+}
+
+std::vector<std::string> PluginRegistry::names() const
+{
+    std::vector<std::string> names;
+    for (const auto& entry : files_)
+        names.push_back(entry.first);
+    return names;
+}
+
+const FilterPlugin* PluginRegistry::find(const std::string& name,
+                                         std::string& error) const
+{
+    if (auto it = loaded_.find(name); it != loaded_.end()) return it->second.get();
+    const auto file = files_.find(name);
+    if (file == files_.end()) {
+        const std::vector<std::string> known = names();
+        error = "no filter plugin '" + name + "'" + did_you_mean(name, known) +
+                " (filters: " + (known.empty() ? "none" : join(known, ", ")) +
+                "; searched: " + join(search_path_, ":") + ")";
+        return nullptr;
+    }
+    const std::string& path = file->second;
+    // RTLD_NOW: an unresolved symbol fails here, not in the middle of a run.
+    // RTLD_LOCAL: two builds of the same inline code must not interpose.
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+        const char* why = dlerror();
+        error =
+            "cannot load filter plugin '" + path + "': " + (why ? why : "unknown error");
+        return nullptr;
+    }
+    auto entry =
+        reinterpret_cast<gkd_filter_entry_fn>(dlsym(handle, GKD_FILTER_ENTRY_NAME));
+    const gkd_filter_plugin* desc = entry ? entry() : nullptr;
+    std::string problem           = !entry ? "does not export " GKD_FILTER_ENTRY_NAME "()"
+                                    : !desc ? "returned no descriptor"
+                                            : check_descriptor(*desc, name);
+    if (!problem.empty()) {
+        dlclose(handle);
+        error = "filter plugin '" + path + "' " + problem;
+        return nullptr;
+    }
+    std::unique_ptr<FilterPlugin> plugin(new FilterPlugin);
+    plugin->handle_ = handle;
+    plugin->desc_   = desc;
+    plugin->name_   = name;
+    plugin->path_   = path;
+    return (loaded_[name] = std::move(plugin)).get();
+}
+
+} // namespace gk

@@ -1,0 +1,30 @@
+# Tests of the filter plugin host and of the four filters, run through the
+# built plugins exactly as gkdenoise loads them.
+
+# Out-of-tree plugins, built from one source into their own folder (never the
+# plugin folder) and loaded through $GKDENOISE_PLUGIN_PATH.
+set(GK_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree_plugins)
+add_custom_target(gk_test_plugins)
+function(gk_add_test_plugin name api_version)
+    add_library(gk_test_plugin_${name} MODULE out_of_tree_plugin.cpp)
+    set_target_properties(gk_test_plugin_${name} PROPERTIES
+        PREFIX ""
+        OUTPUT_NAME ${name}
+        LIBRARY_OUTPUT_DIRECTORY ${GK_TEST_PLUGIN_DIR}
+        CXX_VISIBILITY_PRESET hidden)
+    target_include_directories(gk_test_plugin_${name} PRIVATE ${PROJECT_SOURCE_DIR}/include)
+    target_compile_definitions(gk_test_plugin_${name} PRIVATE
+        TEST_PLUGIN_NAME="${name}" TEST_PLUGIN_API_VERSION=${api_version})
+    add_dependencies(gk_test_plugins gk_test_plugin_${name})
+endfunction()
+gk_add_test_plugin(tiny GKD_FILTER_API_VERSION)
+gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1")
+
+add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
+                                    $<TARGET_OBJECTS:gk_catch_main>)
+target_link_libraries(test_denoise_filters PRIVATE gk_denoise_plugins Catch2::Catch2)
+target_compile_definitions(test_denoise_filters PRIVATE
+    GK_TEST_BUILT_PLUGIN_DIR="${PROJECT_BINARY_DIR}/${GK_PLUGIN_SUBDIR}"
+    GK_TEST_OUT_OF_TREE_PLUGIN_DIR="${GK_TEST_PLUGIN_DIR}")
+add_dependencies(test_denoise_filters gk_filter_plugins gk_test_plugins)
+add_test(NAME denoise_filters COMMAND test_denoise_filters)

@@ -1,0 +1,215 @@
+// The plugin host: discovery, the ISA variant choice, descriptor checks,
+// strict parameters, help text and the input repairs it promises plugins.
+#include <algorithm>
+
+#include "filter_test_support.h"
+
+using namespace gk;
+using namespace gk::test;
+using Catch::Matchers::Contains;
+using Catch::Matchers::EndsWith;
+
+namespace {
+
+const FilterPlugin& load(const std::string& name)
+{
+    std::string error;
+    const FilterPlugin* plugin = built_plugins().find(name, error);
+    INFO(error);
+    REQUIRE(plugin);
+    return *plugin;
+}
+
+/// The error resolve_params gives for `given` (fails the test if none).
+std::string param_error(const std::string& filter, const ParamStrings& given)
+{
+    std::vector<double> values;
+    std::string error;
+    CHECK_FALSE(load(filter).resolve_params(given, values, error));
+    return error;
+}
+
+/// The error `filter` gives when run on a black width x height image,
+/// without a gradient layer (fails the test if it succeeds).
+std::string run_error(const std::string& filter, int width, int height)
+{
+    const LabImage img(width, height);
+    std::vector<double> params;
+    std::string error;
+    const FilterPlugin& plugin = load(filter);
+    REQUIRE(plugin.resolve_params({}, params, error));
+    std::vector<float> out(img.lab.size());
+    CHECK_FALSE(plugin.run(img.width, img.height, img.lab.data(), nullptr, out.data(),
+                           params, 1, error));
+    return error;
+}
+
+/// A registry over $GKDENOISE_PLUGIN_PATH = `value` (restored afterwards).
+PluginRegistry registry_with_env_path(const std::string& value)
+{
+    setenv("GKDENOISE_PLUGIN_PATH", value.c_str(), 1);
+    PluginRegistry registry; // default_search_path() reads the variable
+    unsetenv("GKDENOISE_PLUGIN_PATH");
+    return registry;
+}
+
+bool cpu_has_avx2_fma()
+{
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+} // namespace
+
+TEST_CASE("the registry finds the four filters in the build's plugin folder")
+{
+    const std::vector<std::string> names = built_plugins().names();
+    for (const char* name : {"bilateral", "extbilateral", "trilateral", "gradient"}) {
+        INFO(name);
+        CHECK(std::count(names.begin(), names.end(), name) == 1);
+        CHECK(load(name).descriptor().params[0].name == std::string("radius"));
+    }
+}
+
+TEST_CASE("the host loads the x86-64-v3 build only on a CPU with AVX2 and FMA")
+{
+    const std::string path = load("gradient").path();
+    if (cpu_has_avx2_fma())
+        CHECK_THAT(path, EndsWith("/gradient.x86-64-v3.so"));
+    else
+        CHECK_THAT(path, EndsWith("/gradient.so"));
+}
+
+TEST_CASE("GKDENOISE_FORCE_BASELINE=1 makes the host load the baseline build")
+{
+    std::string error;
+    const FilterPlugin* plugin =
+        built_plugins(Variant::ForcedBaseline).find("gradient", error);
+    REQUIRE(plugin);
+    CHECK_THAT(plugin->path(), EndsWith("/gradient.so"));
+}
+
+TEST_CASE("a plugin built out of tree loads through GKDENOISE_PLUGIN_PATH")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    REQUIRE(registry.search_path().size() >= 2);
+    CHECK(registry.search_path().front() == GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    const FilterPlugin* tiny = registry.find("tiny", error);
+    INFO(error);
+    REQUIRE(tiny);
+    std::vector<double> params;
+    REQUIRE(tiny->resolve_params({{"gain", "2"}}, params, error));
+    const std::vector<float> lab = {10, -2, 3, 50, 4, -6};
+    std::vector<float> out(lab.size());
+    REQUIRE(tiny->run(2, 1, lab.data(), nullptr, out.data(), params, 1, error));
+    CHECK(out == std::vector<float>{20, -4, 6, 100, 8, -12});
+}
+
+TEST_CASE("empty and relative GKDENOISE_PLUGIN_PATH entries are not searched")
+{
+    const PluginRegistry registry = registry_with_env_path(
+        std::string(":relative/plugins::") + GK_TEST_OUT_OF_TREE_PLUGIN_DIR + ":.");
+    for (const std::string& dir : registry.search_path()) {
+        INFO(dir);
+        CHECK(dir.front() == '/');
+    }
+    CHECK(registry.search_path().front() == GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+}
+
+TEST_CASE("a plugin built for another API version is refused with both versions named")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    CHECK(registry.find("from_the_future", error) == nullptr);
+    CHECK_THAT(error, Contains("from_the_future.so"));
+    CHECK_THAT(error,
+               Contains("API version " + std::to_string(GKD_FILTER_API_VERSION + 1)));
+    CHECK_THAT(error, Contains("uses version " + std::to_string(GKD_FILTER_API_VERSION)));
+    CHECK_THAT(error, Contains("rebuild the plugin"));
+}
+
+TEST_CASE("an unknown filter name is refused with the closest known name")
+{
+    std::string error;
+    CHECK(built_plugins().find("gradiant", error) == nullptr);
+    CHECK_THAT(error, Contains("no filter plugin 'gradiant'"));
+    CHECK_THAT(error, Contains("did you mean 'gradient'?"));
+    CHECK_THAT(error, Contains(GK_TEST_BUILT_PLUGIN_DIR));
+}
+
+TEST_CASE("an undeclared parameter is refused with the closest declared spelling")
+{
+    const std::string error = param_error("gradient", {{"sigma_gg", "3"}});
+    CHECK_THAT(error, Contains("no parameter 'sigma_gg'"));
+    CHECK_THAT(error, Contains("did you mean 'sigma_g'?"));
+    CHECK_THAT(error, Contains("radius, sigma_d, sigma_l, sigma_g"));
+}
+
+TEST_CASE("a sigma of zero or below is refused naming the parameter, value and range")
+{
+    const std::string value = GENERATE("0", "-1", "0.0");
+    const std::string error = param_error("bilateral", {{"sigma_d", value}});
+    CHECK_THAT(error, Contains("sigma_d=" + value + " is out of range"));
+    CHECK_THAT(error, Contains("(0, 64]"));
+}
+
+TEST_CASE("parameter values must parse completely as their declared type")
+{
+    CHECK_THAT(param_error("bilateral", {{"sigma_d", "2x"}}),
+               Contains("not a finite number"));
+    CHECK_THAT(param_error("bilateral", {{"sigma_d", ""}}),
+               Contains("not a finite number"));
+    CHECK_THAT(param_error("bilateral", {{"sigma_d", "nan"}}),
+               Contains("not a finite number"));
+    CHECK_THAT(param_error("bilateral", {{"radius", "3.5"}}), Contains("not an integer"));
+    CHECK_THAT(param_error("bilateral", {{"radius", "3.0"}}), Contains("not an integer"));
+    CHECK_THAT(param_error("bilateral", {{"radius", "33"}}), Contains("[1, 32]"));
+}
+
+TEST_CASE("parameters not given take their declared defaults")
+{
+    std::vector<double> values;
+    std::string error;
+    REQUIRE(load("trilateral").resolve_params({{"sigma_i", "35.5"}}, values, error));
+    CHECK(values == std::vector<double>{6, 2, 2.236, 20, 35.5, 50});
+}
+
+TEST_CASE("the help text lists every parameter with its type, default and range")
+{
+    const std::string help = load("extbilateral").help_text();
+    CHECK_THAT(help, Contains("extbilateral: extended bilateral filter"));
+    CHECK_THAT(help, Contains("Border:"));
+    for (const char* row : {"radius           int    6        [1, 32]",
+                            "sigma_d          float  3        (0, 64]",
+                            "sigma_l          float  10       (0, 1000000]",
+                            "sigma_pre_scale  float  1        (0, 16]"}) {
+        INFO(help);
+        CHECK_THAT(help, Contains(row));
+    }
+}
+
+TEST_CASE("a window larger than the image is refused with the largest radius that fits")
+{
+    CHECK_THAT(run_error("bilateral", 10, 8),
+               Contains("13x13 window, larger than the 10x8 image; use radius=3"));
+}
+
+TEST_CASE("a NaN or Inf pixel is repaired and does not spread to its neighbours")
+{
+    LabImage img     = noisy_image(24, 20, 9);
+    const auto clean = run_filter("bilateral", img, {{"radius", "3"}});
+    img.at(5, 5)[0]  = std::numeric_limits<float>::quiet_NaN();
+    img.at(17, 9)[2] = std::numeric_limits<float>::infinity();
+    const auto out   = run_filter("bilateral", img, {{"radius", "3"}});
+    CHECK(std::all_of(out.begin(), out.end(), [](float v) { return std::isfinite(v); }));
+    // Far from both bad pixels nothing changed at all.
+    CHECK(out[3 * (19 * 24 + 0)] == clean[3 * (19 * 24 + 0)]);
+}
+
+TEST_CASE("the gradient filter without a gradient layer is refused")
+{
+    CHECK_THAT(run_error("gradient", 16, 16), Contains("needs a gradient layer"));
+}
