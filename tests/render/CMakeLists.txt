@@ -1,1 +1,8 @@
-# renderer tests
+add_executable(test_render test_phase.cpp test_transport.cpp test_renderer.cpp test_scene_file.cpp)
+target_link_libraries(test_render PRIVATE gk_catch_main gk_render)
+add_test(NAME render COMMAND test_render WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# The command line: errors exit non-zero and leave no file behind.
+add_test(NAME gkrender_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gkrender_cli_test.sh $<TARGET_FILE:gkrender>
+         WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

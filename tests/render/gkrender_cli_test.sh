@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# gkrender's command line: clear errors, non-zero exits, no half-written files,
+# and `oiiotool --flatten` of the deep output reproducing the flat beauty.
+set -u
+gkrender=$1
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+failures=0
+expect_error() {  # expect_error "pattern" args...
+    local pattern=$1; shift
+    if "$gkrender" "$@" >"$work/out" 2>&1; then
+        echo "FAIL: gkrender $* succeeded"; failures=$((failures + 1)); return
+    fi
+    if ! grep -q -- "$pattern" "$work/out"; then
+        echo "FAIL: gkrender $*: message lacks '$pattern':"; cat "$work/out"; failures=$((failures + 1))
+    fi
+}
+expect_error "did you mean '--spp'" --sp 4 -o "$work/a.exr"
+expect_error "no output" --scene cloud
+expect_error "unknown built-in scene 'clod'" --scene clod -o "$work/a.exr"
+expect_error "cannot open scene file" --scene "$work/none.json" -o "$work/a.exr"
+expect_error "--res expects WxH" --res 40 -o "$work/a.exr"
+expect_error "--spp expects an integer" --spp 0 -o "$work/a.exr"
+expect_error "not writable\|does not exist" --res 8x8 --spp 1 -o /nonexistent/dir/a.exr
+[ -e "$work/a.exr" ] && { echo "FAIL: an output was left behind"; failures=$((failures + 1)); }
+
+"$gkrender" --scene cloud --res 24x24 --spp 4 -q -o "$work/flat.exr" --deep "$work/deep.exr" \
+    || { echo "FAIL: render"; exit 1; }
+ls -a "$work" | grep -q '\.tmp' && { echo "FAIL: temporary left behind"; failures=$((failures + 1)); }
+if command -v oiiotool >/dev/null; then
+    # Relative difference |flatten - flat| / (flat + 1e-3) must stay below 1e-3.
+    oiiotool "$work/deep.exr" --flatten --ch R,G,B -o "$work/flattened.exr"
+    oiiotool "$work/flattened.exr" "$work/flat.exr" --ch R,G,B --sub --abs \
+        "$work/flat.exr" --ch R,G,B --addc 1e-3 --div -o "$work/rel.exr"
+    max=$(oiiotool "$work/rel.exr" --printstats 2>&1 | awk '/Stats Max:/ {m=$3; for(i=4;i<=6;i++) if ($i>m) m=$i; print m; exit}')
+    awk -v m="$max" 'BEGIN { exit !(m < 1e-3) }' || { echo "FAIL: deep flatten differs (max rel $max)"; failures=$((failures + 1)); }
+else
+    echo "FAIL: oiiotool not found (install openimageio-tools)"; failures=$((failures + 1))
+fi
+[ $failures -eq 0 ] && echo "gkrender command line: all checks passed"
+exit $failures

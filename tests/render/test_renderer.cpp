@@ -1,0 +1,138 @@
+// Properties of the whole render: determinism, AOV consistency, deep output.
+#include <catch2/catch.hpp>
+
+#include <cstdio>
+#include <cstring>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
+#include "render/aov_output.h"
+#include "test_scenes.h"
+
+using namespace gk;
+using namespace gk::test;
+
+namespace {
+
+SceneDesc small_cloud(int size, int spp)
+{
+    SceneDesc d        = builtin_scene("cloud");
+    d.medium.grid_data = make_builtin_grid("cloud", 40);
+    d.camera.width = d.camera.height = size;
+    d.render.spp                     = spp;
+    return d;
+}
+
+} // namespace
+
+TEST_CASE("the same seed gives a bit-identical image for 1 and 2 threads")
+{
+    Scene scene = make_scene(small_cloud(24, 4));
+    Film one    = render(scene, RenderOptions{1, false});
+    Film two    = render(scene, RenderOptions{2, false});
+    REQUIRE(std::memcmp(one.rgba.data(), two.rgba.data(),
+                        one.rgba.size() * sizeof(float)) == 0);
+    REQUIRE(std::memcmp(one.indirect.data(), two.indirect.data(),
+                        one.indirect.size() * sizeof(RGB)) == 0);
+    REQUIRE(std::memcmp(one.gradient.data(), two.gradient.data(),
+                        one.gradient.size() * sizeof(Vec3)) == 0);
+}
+
+TEST_CASE("a different seed gives a different image")
+{
+    SceneDesc d   = small_cloud(16, 2);
+    Film a        = render(make_scene(d), RenderOptions{0, false});
+    d.render.seed = 2;
+    Film b        = render(make_scene(d), RenderOptions{0, false});
+    REQUIRE(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) !=
+            0);
+}
+
+TEST_CASE("beauty equals direct plus indirect in every pixel")
+{
+    Film film = render(make_scene(small_cloud(20, 8)), RenderOptions{0, false});
+    double indirect_total = 0;
+    for (size_t p = 0; p < film.direct.size(); ++p)
+        for (int c = 0; c < 3; ++c) {
+            float sum = film.direct[p][c] + film.indirect[p][c];
+            REQUIRE(film.rgba[4 * p + c] == Approx(sum).epsilon(1e-5).margin(1e-6));
+            indirect_total += film.indirect[p][c];
+        }
+    REQUIRE(indirect_total > 0); // multiple scattering is present at all
+}
+
+TEST_CASE("mask, gradient and depth are set exactly where camera rays meet the medium")
+{
+    Film film = render(make_scene(small_cloud(24, 4)), RenderOptions{0, false});
+    int hits  = 0;
+    for (size_t p = 0; p < film.mask.size(); ++p) {
+        float len = film.gradient[p].length();
+        if (film.mask[p] == 0) {
+            REQUIRE(len == 0);
+            REQUIRE(film.depth[p] == 0);
+        } else {
+            ++hits;
+            REQUIRE(len == Approx(1.0f).epsilon(1e-4));
+            REQUIRE(film.depth[p] > 2.0f); // camera is 3.2 from the centre
+        }
+    }
+    REQUIRE(hits > 0);
+    REQUIRE(hits < int(film.mask.size()));
+}
+
+TEST_CASE("a transparent background gives alpha equal to the medium's opacity")
+{
+    SceneDesc d          = small_cloud(16, 16);
+    d.render.transparent = true;
+    Film film            = render(make_scene(d), RenderOptions{0, false});
+    REQUIRE(film.rgba[3] == 0); // the corner sees only sky
+    float max_alpha = 0;
+    for (size_t p = 0; p < film.mask.size(); ++p)
+        max_alpha = std::max(max_alpha, film.rgba[4 * p + 3]);
+    REQUIRE(max_alpha > 0.9f);
+}
+
+TEST_CASE("flattening the deep output reproduces the flat beauty")
+{
+    Scene scene = make_scene(small_cloud(20, 16));
+    RenderOptions options{0, false, true, 8};
+    Film film        = render(scene, options);
+    std::string path = "test_deep_flatten.exr", error;
+    REQUIRE(write_deep_exr(film, path, OutputMetadata{"cloud", 16, 1, 0, false}, error));
+    OIIO::ImageBuf deep(path);
+    REQUIRE(deep.read(0, 0, true));
+    REQUIRE(deep.deep());
+    // IBA::flatten is what `oiiotool --flatten` runs.
+    OIIO::ImageBuf flat = OIIO::ImageBufAlgo::flatten(deep);
+    REQUIRE(!flat.has_error());
+    int r = flat.spec().channelindex("R"), a = flat.spec().channelindex("A");
+    for (int y = 0; y < film.height; ++y)
+        for (int x = 0; x < film.width; ++x) {
+            size_t p = film.index(x, y);
+            for (int c = 0; c < 3; ++c) {
+                float expected = film.rgba[4 * p + c];
+                REQUIRE(flat.getchannel(x, y, 0, r + c) ==
+                        Approx(expected).epsilon(1e-3).margin(1e-6));
+            }
+            REQUIRE(flat.getchannel(x, y, 0, a) ==
+                    Approx(film.rgba[4 * p + 3]).epsilon(1e-3));
+        }
+    std::remove(path.c_str());
+}
+
+TEST_CASE("deep samples are sorted and do not overlap")
+{
+    Film film = render(make_scene(small_cloud(12, 16)), RenderOptions{0, false, true, 8});
+    size_t total = 0;
+    for (const auto& pixel : film.deep) {
+        for (size_t s = 0; s < pixel.size(); ++s) {
+            REQUIRE(pixel[s].z <= pixel[s].z_back);
+            if (s > 0) REQUIRE(pixel[s - 1].z_back <= pixel[s].z);
+            REQUIRE(pixel[s].alpha > 0);
+            REQUIRE(pixel[s].alpha <= 1);
+        }
+        total += pixel.size();
+    }
+    REQUIRE(total > film.deep.size()); // more than the background sample alone
+}

@@ -1,0 +1,115 @@
+// Scene files: keys read as written, and clear errors for bad input.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include <openvdb/io/File.h>
+
+#include "render/procedural_scenes.h"
+#include "test_scenes.h"
+
+using namespace gk;
+
+namespace {
+
+std::string write_file(const std::string& name, const std::string& text)
+{
+    std::ofstream(name) << text;
+    return name;
+}
+
+std::string error_of(const std::string& path)
+{
+    try {
+        load_scene_file(path);
+    } catch (const SceneError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+const char* kValidScene = R"({
+  "camera": {"position": [0, 0.3, 3.2], "target": [0, 0, 0], "up": [0, 1, 0], "fov": 35, "resolution": [64, 48]},
+  "medium": {"vdb": "test_scene_cube.vdb", "grid": "density", "density_scale": 12, "albedo": [0.9, 0.8, 0.7], "g": 0.3},
+  "lights": [
+    {"type": "directional", "direction": [0, -2, 0], "irradiance": [3.0, 2.9, 2.7]},
+    {"type": "environment", "radiance": [0.25, 0.3, 0.4]}
+  ],
+  "render": {"spp": 5, "max_depth": 77, "seed": 9, "background": "transparent"}
+})";
+
+void write_cube_vdb()
+{
+    openvdb::io::File file("test_scene_cube.vdb");
+    file.write({test::constant_cube_grid(-4, 4, 0.1f, 1.0f)});
+    file.close();
+}
+
+} // namespace
+
+TEST_CASE("every documented scene key is read as written")
+{
+    write_cube_vdb();
+    SceneDesc d = load_scene_file(write_file("test_scene_valid.json", kValidScene));
+    REQUIRE(d.camera.width == 64);
+    REQUIRE(d.camera.height == 48);
+    REQUIRE(d.camera.fov_degrees == 35);
+    REQUIRE(d.camera.position.y == Approx(0.3f));
+    REQUIRE(d.medium.density_scale == 12);
+    REQUIRE(d.medium.albedo.z == Approx(0.7f));
+    REQUIRE(d.medium.g == Approx(0.3f));
+    REQUIRE(d.lights.directional.size() == 1);
+    REQUIRE(d.lights.directional[0].direction.y == Approx(-1.0f)); // normalised
+    REQUIRE(d.lights.environment.present);
+    REQUIRE(d.lights.environment.radiance.z == Approx(0.4f));
+    REQUIRE(d.render.spp == 5);
+    REQUIRE(d.render.max_depth == 77);
+    REQUIRE(d.render.seed == 9);
+    REQUIRE(d.render.transparent);
+    Scene scene = make_scene(d); // the VDB path resolves relative to the file
+    REQUIRE(std::holds_alternative<GridMedium>(scene.medium));
+}
+
+TEST_CASE("an unknown key is an error naming its path and the closest key")
+{
+    std::string text = kValidScene;
+    text.replace(text.find("\"albedo\""), 8, "\"albdo\"");
+    std::string msg = error_of(write_file("test_scene_typo.json", text));
+    REQUIRE_THAT(msg, Catch::Contains("medium.albdo"));
+    REQUIRE_THAT(msg, Catch::Contains("did you mean 'albedo'"));
+}
+
+TEST_CASE("bad JSON is an error that gives the line")
+{
+    std::string msg = error_of(write_file(
+        "test_scene_bad.json", "{\n  \"camera\": {\n    \"fov\": 40,,\n  }\n}\n"));
+    REQUIRE_THAT(msg, Catch::Contains("test_scene_bad.json:3"));
+}
+
+TEST_CASE("out-of-range values are errors naming the key and the value")
+{
+    std::string text = kValidScene;
+    text.replace(text.find("\"g\": 0.3"), 8, "\"g\": 1.5");
+    std::string msg = error_of(write_file("test_scene_range.json", text));
+    REQUIRE_THAT(msg, Catch::Contains("medium.g") && Catch::Contains("1.5"));
+}
+
+TEST_CASE("a missing grid is an error listing the grids the file has")
+{
+    write_cube_vdb();
+    std::string text = kValidScene;
+    text.replace(text.find("\"grid\": \"density\""), 17, "\"grid\": \"smoke\"");
+    SceneDesc d = load_scene_file(write_file("test_scene_grid.json", text));
+    try {
+        make_scene(d);
+        FAIL("make_scene accepted a missing grid");
+    } catch (const SceneError& e) {
+        REQUIRE_THAT(std::string(e.what()), Catch::Contains("no grid 'smoke'") &&
+                                                Catch::Contains("grids: density"));
+    }
+}
+
+TEST_CASE("a missing scene file is an error naming it")
+{
+    REQUIRE_THAT(error_of("no_such_scene.json"), Catch::Contains("no_such_scene.json"));
+}

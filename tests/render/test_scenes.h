@@ -1,0 +1,58 @@
+// Small scenes shared by the renderer tests.
+#pragma once
+
+#include "render/procedural_scenes.h"
+#include "render/renderer.h"
+
+namespace gk::test {
+
+/// A camera far away with a tiny field of view: every primary ray is nearly
+/// parallel to -z, so the path length through an axis-aligned box is known.
+inline CameraDesc telephoto_camera(int size)
+{
+    CameraDesc cam;
+    cam.position    = Vec3(0, 0, 100);
+    cam.target      = Vec3(0, 0, 0);
+    cam.fov_degrees = 0.2f;
+    cam.width = cam.height = size;
+    return cam;
+}
+
+inline SceneDesc homogeneous_box_scene(float sigma_t, const RGB& albedo, float g)
+{
+    SceneDesc d;
+    d.name                 = "test-homogeneous";
+    d.camera               = telephoto_camera(4);
+    d.medium.type          = "homogeneous";
+    d.medium.bounds        = Box3(Vec3(-1), Vec3(1));
+    d.medium.density       = 1;
+    d.medium.density_scale = sigma_t;
+    d.medium.albedo        = albedo;
+    d.medium.g             = g;
+    d.lights.environment   = {RGB(1), true};
+    d.render.spp           = 64;
+    return d;
+}
+
+/// A float grid with constant `value` on voxels [lo, hi]^3 and voxel size `voxel`.
+inline openvdb::FloatGrid::Ptr constant_cube_grid(int lo, int hi, float voxel,
+                                                  float value)
+{
+    openvdb::initialize();
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName("density");
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+    grid->fill(openvdb::CoordBBox(openvdb::Coord(lo), openvdb::Coord(hi)), value, true);
+    return grid;
+}
+
+inline double film_mean(const std::vector<float>& rgba, int channel)
+{
+    double sum = 0;
+    size_t n   = rgba.size() / 4;
+    for (size_t p = 0; p < n; ++p)
+        sum += rgba[4 * p + channel];
+    return sum / double(n);
+}
+
+} // namespace gk::test
