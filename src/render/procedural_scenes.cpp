@@ -43,7 +43,7 @@ float cloud_density(const Vec3& p)
     for (const Puff& puff : puffs)
         d = smooth_min(d, (p - puff.c).length() - puff.r, 0.12f);
     if (d > 0.3f) return 0;
-    d += 0.14f * fbm(p * 2.6f, 3) + 0.05f * fbm(p * 9.0f + Vec3(3.1f), 3);
+    d += 0.18f * fbm(p * 2.6f, 3) + 0.05f * fbm(p * 9.0f + Vec3(3.1f), 3);
     d                = std::max(d, -(p.y + 0.42f) * 1.5f); // flat base
     float edge_width = 0.22f - 0.2f * smoothstep(-0.4f, 0.35f, p.y);
     float density    = std::clamp(-d / edge_width, 0.0f, 1.0f);
@@ -61,12 +61,12 @@ float smoke_density(const Vec3& p)
               fbm(p * 2.2f + Vec3(9.4f), 3));
     Vec3 q   = p + warp * turbulence;
     float cx = 0.18f * std::sin(2.2f * q.y + 0.5f), cz = 0.1f * std::cos(1.7f * q.y);
-    float radius = 0.08f + 0.32f * height;
+    float radius = 0.12f + 0.38f * height;
     float dist   = std::hypot(q.x - cx, q.z - cz) / radius;
     if (dist >= 1) return 0;
-    float core  = std::pow(1 - dist, 1.3f);
-    float wisps = smoothstep(-0.15f, 0.35f, fbm(q * 7.0f, 4) + 0.35f - 0.5f * height);
-    float thin  = 1 - 0.75f * height;
+    float core  = std::pow(1 - dist, 0.8f);
+    float wisps = smoothstep(-0.25f, 0.25f, fbm(q * 7.0f, 4) + 0.45f - 0.45f * height);
+    float thin  = 1 - 0.6f * height;
     return std::clamp(core * thin * wisps * 1.6f, 0.0f, 1.0f);
 }
 
@@ -135,7 +135,7 @@ SceneDesc builtin_scene(const std::string& name)
         desc.medium.albedo        = RGB(0.95f);
         desc.medium.g             = 0.6f;
     } else {
-        desc.medium.density_scale = 30;
+        desc.medium.density_scale = 60;
         desc.medium.albedo        = RGB(0.85f, 0.85f, 0.82f);
         desc.medium.g             = 0.4f;
     }
