@@ -1,0 +1,216 @@
+#include "denoise/color.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/parallel.h>
+#include <OpenImageIO/strutil.h>
+#include <OpenImageIO/sysutil.h>
+
+#include "common/spelling.h"
+
+namespace gk {
+
+using OIIO::Strutil::fmt::format;
+
+namespace {
+
+constexpr double kDelta = 6.0 / 29.0;
+
+// CIE f(t): cube root above delta^3, the tangent line below it. std::cbrt
+// rather than pow(t, 1/3) because it is exact on large HDR values.
+inline double lab_f(double t)
+{
+    return t > kDelta * kDelta * kDelta ? std::cbrt(t)
+                                        : t / (3.0 * kDelta * kDelta) + 4.0 / 29.0;
+}
+
+inline double lab_f_inverse(double t)
+{
+    return t > kDelta ? t * t * t : 3.0 * kDelta * kDelta * (t - 4.0 / 29.0);
+}
+
+// The per-pixel formula is cheap next to the filters; parallel_for keeps it
+// from being the serial tail on 4K frames.
+template <class Fn>
+void for_each_pixel(size_t npixels, Fn&& fn)
+{
+    OIIO::parallel_for(size_t(0), npixels, fn);
+}
+
+} // namespace
+
+void xyz_to_lab(float* xyz, size_t npixels)
+{
+    for_each_pixel(npixels, [xyz](size_t i) {
+        float* p  = xyz + 3 * i;
+        double fx = lab_f(p[0] / kD65WhiteX);
+        double fy = lab_f(p[1] / kD65WhiteY);
+        double fz = lab_f(p[2] / kD65WhiteZ);
+        p[0]      = float(116.0 * fy - 16.0);
+        p[1]      = float(500.0 * (fx - fy));
+        p[2]      = float(200.0 * (fy - fz));
+    });
+}
+
+void lab_to_xyz(float* lab, size_t npixels)
+{
+    for_each_pixel(npixels, [lab](size_t i) {
+        float* p  = lab + 3 * i;
+        double fy = (p[0] + 16.0) / 116.0;
+        double fx = fy + p[1] / 500.0;
+        double fz = fy - p[2] / 200.0;
+        p[0]      = float(kD65WhiteX * lab_f_inverse(fx));
+        p[1]      = float(kD65WhiteY * lab_f_inverse(fy));
+        p[2]      = float(kD65WhiteZ * lab_f_inverse(fz));
+    });
+}
+
+bool ColorConversion::apply(float* pixels, long width, long height, int nchannels,
+                            std::string& error) const
+{
+    if (!processor_) {
+        error = "colour conversion used before it was set up";
+        return false;
+    }
+    try {
+        OCIO::PackedImageDesc desc(pixels, width, height, nchannels);
+        processor_->apply(desc);
+    } catch (const OCIO::Exception& e) {
+        error = format("OpenColorIO: {}", e.what());
+        return false;
+    }
+    return true;
+}
+
+std::string ColorContext::choose_config_path(const std::string& explicit_path)
+{
+    if (!explicit_path.empty()) return explicit_path;
+    if (const char* env = std::getenv("OCIO"); env && *env) return env;
+    std::string bindir =
+        OIIO::Filesystem::parent_path(OIIO::Sysutil::this_program_path());
+    return bindir + "/../share/gkdenoise/ocio/config.ocio";
+}
+
+std::unique_ptr<ColorContext> ColorContext::load(const std::string& path,
+                                                 std::string& error)
+{
+    if (!OIIO::Filesystem::exists(path)) {
+        error = format(
+            "OCIO config '{}' does not exist; pass --colorconfig FILE or set $OCIO",
+            path);
+        return nullptr;
+    }
+    auto ctx = std::make_unique<ColorContext>();
+    try {
+        ctx->config_ = OCIO::Config::CreateFromFile(path.c_str());
+        ctx->config_->validate();
+    } catch (const OCIO::Exception& e) {
+        error = format("cannot use OCIO config '{}': {}", path, e.what());
+        return nullptr;
+    }
+    ctx->path_ = path;
+    return ctx;
+}
+
+std::vector<std::string> ColorContext::colorspace_names() const
+{
+    std::vector<std::string> names;
+    for (int i = 0; i < config_->getNumColorSpaces(); ++i)
+        names.emplace_back(config_->getColorSpaceNameByIndex(i));
+    return names;
+}
+
+bool ColorContext::has_colorspace(const std::string& name) const
+{
+    // getColorSpace also resolves roles and aliases, as OCIO applications do.
+    return !name.empty() && config_->getColorSpace(name.c_str()) != nullptr;
+}
+
+bool ColorContext::image_colorspace(const std::string& from_modifier,
+                                    const std::string& from_file, std::string& space,
+                                    std::string& error) const
+{
+    std::string origin;
+    if (!from_modifier.empty()) {
+        space  = from_modifier;
+        origin = "colorspace= modifier";
+    } else if (!from_file.empty() && !OIIO::Strutil::iequals(from_file, "linear")) {
+        space  = from_file;
+        origin = "file's oiio:ColorSpace";
+    } else {
+        // OIIO's EXR reader labels every file "Linear" (EXR cannot store
+        // oiio:ColorSpace): linear, primaries unknown, i.e. scene_linear.
+        space  = OCIO::ROLE_SCENE_LINEAR;
+        origin = "scene_linear role";
+    }
+    if (has_colorspace(space)) return true;
+    error = format(
+        "colour space '{}' (from the {}) is not in OCIO config '{}'{} (known: {}); "
+        "pass --denoise:colorspace=NAME",
+        space, origin, path_, did_you_mean(space, colorspace_names()),
+        OIIO::Strutil::join(colorspace_names(), ", "));
+    return false;
+}
+
+bool ColorContext::xyz_colorspace(const std::string& from_modifier, std::string& space,
+                                  std::string& error) const
+{
+    if (config_->hasRole(OCIO::ROLE_INTERCHANGE_DISPLAY)) {
+        space = OCIO::ROLE_INTERCHANGE_DISPLAY;
+        return true;
+    }
+    if (!from_modifier.empty() && has_colorspace(from_modifier)) {
+        space = from_modifier;
+        return true;
+    }
+    error = format("OCIO config '{}' has no role '{}'{}; either add that role naming its "
+                   "CIE XYZ D65 colour space, or pass --denoise:xyz=NAME (known: {})",
+                   path_, OCIO::ROLE_INTERCHANGE_DISPLAY,
+                   from_modifier.empty()
+                       ? ""
+                       : format(" and xyz='{}' is not one of its colour "
+                                "spaces{}",
+                                from_modifier,
+                                did_you_mean(from_modifier, colorspace_names())),
+                   OIIO::Strutil::join(colorspace_names(), ", "));
+    return false;
+}
+
+bool ColorContext::conversion(const std::string& from, const std::string& to,
+                              ColorConversion& out, std::string& error) const
+{
+    try {
+        out.processor_ = config_->getProcessor(from.c_str(), to.c_str())
+                             ->getOptimizedCPUProcessor(OCIO::OPTIMIZATION_DEFAULT);
+    } catch (const OCIO::Exception& e) {
+        error = format("OpenColorIO cannot convert '{}' to '{}': {}", from, to, e.what());
+        return false;
+    }
+    return true;
+}
+
+bool rgb_to_lab(const ColorContext& ctx, const std::string& space,
+                const std::string& xyz_space, float* pixels, long width, long height,
+                std::string& error)
+{
+    ColorConversion to_xyz;
+    if (!ctx.conversion(space, xyz_space, to_xyz, error) ||
+        !to_xyz.apply(pixels, width, height, 3, error))
+        return false;
+    xyz_to_lab(pixels, size_t(width) * size_t(height));
+    return true;
+}
+
+bool lab_to_rgb(const ColorContext& ctx, const std::string& space,
+                const std::string& xyz_space, float* pixels, long width, long height,
+                std::string& error)
+{
+    ColorConversion from_xyz;
+    if (!ctx.conversion(xyz_space, space, from_xyz, error)) return false;
+    lab_to_xyz(pixels, size_t(width) * size_t(height));
+    return from_xyz.apply(pixels, width, height, 3, error);
+}
+
+} // namespace gk
