@@ -1,0 +1,82 @@
+// The --denoise operation, in OpenImageIO's ImageBufAlgo shape: filter the
+// indirect light of a gkrender EXR in CIE Lab and rebuild the beauty as
+// direct + filtered indirect (paper §3).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <OpenImageIO/imagebuf.h>
+
+#include "denoise/color.h"
+#include "denoise/plugin_host.h"
+
+namespace gk {
+
+/// Layer names to read; the defaults are gkrender's. "" is the unprefixed
+/// beauty layer (R,G,B).
+struct DenoiseLayers {
+    std::string color    = "";
+    std::string direct   = "direct";
+    std::string indirect = "indirect";
+    std::string mask     = "mask";
+    std::string gradient = "gradient";
+    std::string alpha    = "A"; // a channel name; only checked when renamed
+};
+
+struct DenoiseParams {
+    const PluginRegistry* plugins = nullptr; // required
+    const ColorContext* color     = nullptr; // required
+    std::string filter            = "gradient";
+    ParamStrings filter_params; // validated by the plugin host
+    DenoiseLayers layers;
+    std::string colorspace; // "" = the file's oiio:ColorSpace, else scene_linear
+    std::string xyz;        // used only if the config lacks cie_xyz_d65_interchange
+    std::function<void(const std::string&)> warn; // warnings (e.g. NaN repair)
+    bool progress = false;                        // progress bar on a terminal
+};
+
+/// The suffix of the output layer that holds the filtered indirect light.
+constexpr const char* kDenoisedSuffix = "_denoised";
+
+/// Writes into `dst` a copy of `src` (deep inputs flattened first) whose
+/// colour layer is direct + filtered indirect, plus the layer
+/// "<indirect>_denoised". Pixels with mask 1 get the chosen filter, mask 0
+/// the plain bilateral, fractional masks a linear blend of the two. Every
+/// other channel, the windows and the metadata are kept; gkdenoise:filter and
+/// gkdenoise:params are added. Returns false with dst's error set on failure.
+bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DenoiseParams& params,
+             OIIO::ROI roi = {}, int nthreads = 0);
+
+/// Convenience wrapper; check the result's has_error().
+OIIO::ImageBuf denoise(const OIIO::ImageBuf& src, const DenoiseParams& params,
+                       OIIO::ROI roi = {}, int nthreads = 0);
+
+/// Where and how many non-finite pixels were repaired.
+struct NonFiniteReport {
+    long long count = 0;
+    int first_x = 0, first_y = 0; // image coordinates of the first one
+};
+
+/// Replaces each pixel of interleaved RGB that has a NaN or Inf component by
+/// the mean of its finite 3x3 neighbours (0 if it has none). Reads only the
+/// original values, so a repaired pixel never feeds another repair.
+NonFiniteReport repair_nonfinite(float* rgb, int width, int height, int xorigin = 0,
+                                 int yorigin = 0);
+
+/// Channel indices of `layer` ("" = unprefixed) named by `suffixes`, or, if
+/// the layer has exactly suffixes.size() channels of other names, those in
+/// file order. False with a message naming the layers present and `modifier`.
+bool find_layer(const OIIO::ImageSpec& spec, const std::string& layer,
+                const std::vector<std::string>& suffixes, const std::string& modifier,
+                std::vector<int>& channels, std::string& error);
+
+/// Interleaved floats of `channels` (indices, any order) over `roi`.
+std::vector<float> read_channels(const OIIO::ImageBuf& buf, OIIO::ROI roi,
+                                 const std::vector<int>& channels);
+
+/// "name.suffix" or just "suffix" for the unprefixed layer.
+std::string layer_channel(const std::string& layer, const std::string& suffix);
+
+} // namespace gk
