@@ -1,0 +1,618 @@
+#include "cli/commands.h"
+
+#include <algorithm>
+#include <functional>
+
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/strutil.h>
+
+#include "common/spelling.h"
+#include "denoise/denoise_op.h"
+#include "denoise/lab_error.h"
+
+namespace gk::cli {
+
+using namespace OIIO;
+using Strutil::fmt::format;
+
+namespace {
+
+const std::vector<std::string> kDenoiseModifiers = {"filter",   "color",      "direct",
+                                                    "indirect", "mask",       "gradient",
+                                                    "alpha",    "colorspace", "xyz"};
+
+const std::vector<std::string> kDataTypes = {"uint8", "int8", "uint16", "int16", "uint32",
+                                             "int32", "half", "float",  "double"};
+
+// Per-channel file formats of `result`, by channel name from the inputs; a
+// channel computed from several takes the widest of theirs (half + float is
+// stored as float, as oiiotool does), so -o loses no precision it had.
+std::map<std::string, TypeDesc> inherit_formats(const ImageBuf& result,
+                                                const std::vector<StackImage>& inputs)
+{
+    std::map<std::string, TypeDesc> formats;
+    for (const std::string& name : result.spec().channelnames)
+        for (const StackImage& input : inputs)
+            if (auto it = input.formats.find(name); it != input.formats.end()) {
+                auto [slot, added] = formats.emplace(name, it->second);
+                if (!added)
+                    slot->second = TypeDesc::basetype_merge(slot->second, it->second);
+            }
+    return formats;
+}
+
+// Pops `ninputs`, runs `op` into a new image, pushes it: the shape of every
+// image-producing command.
+bool apply(Session& session, const Invocation& inv, int ninputs,
+           const std::function<bool(ImageBuf&, const std::vector<StackImage>&)>& op)
+{
+    std::vector<StackImage> inputs;
+    if (!session.pop(ninputs, inv.token, inv.command.name, inputs)) return false;
+    auto result = std::make_shared<ImageBuf>();
+    if (!op(*result, inputs))
+        return session.fail(inv.token,
+                            format("{}: {}", inv.command.name, result->geterror()));
+    StackImage image{result, inherit_formats(*result, inputs), inv.command.name,
+                     inv.token};
+    session.push(std::move(image));
+    return true;
+}
+
+bool modifier_flag(const Invocation& inv, const std::string& name, bool fallback)
+{
+    auto it = inv.command.modifiers.find(name);
+    return it == inv.command.modifiers.end() ? fallback : Strutil::stoi(it->second) != 0;
+}
+
+std::string modifier(const Invocation& inv, const std::string& name,
+                     const std::string& fallback = "")
+{
+    auto it = inv.command.modifiers.find(name);
+    return it == inv.command.modifiers.end() ? fallback : it->second;
+}
+
+// --- stack and I/O ----------------------------------------------------------
+
+bool action_input(Session& s, const Invocation& inv)
+{
+    return s.push_file(inv.args[0], inv.token + 1);
+}
+
+bool check_datatype(Session& s, int token, const std::string& type)
+{
+    if (type.empty() ||
+        std::find(kDataTypes.begin(), kDataTypes.end(), type) != kDataTypes.end())
+        return true;
+    return s.fail(token, format("unknown data type '{}'{} (known: {})", type,
+                                did_you_mean(type, kDataTypes),
+                                Strutil::join(kDataTypes, ", ")));
+}
+
+bool action_output(Session& s, const Invocation& inv)
+{
+    if (s.stack.empty())
+        return s.fail(inv.token,
+                      "-o has no image to write: the stack is empty; put an image "
+                      "name or -i FILE before -o");
+    std::string type = modifier(inv, "datatype", s.options.datatype);
+    if (!check_datatype(s, inv.token, type)) return false;
+    return s.write(s.stack.back(), inv.args[0], inv.token + 1, type,
+                   modifier(inv, "compression", s.options.compression));
+}
+
+// oiiotool's channel-list syntax: "R,G,B", "0,2", "Y=R", "A=1.0", "=0.5";
+// stricter in that an unknown channel name is an error, not a fill with 0.
+bool decode_channel_list(const ImageSpec& spec, std::string list,
+                         std::vector<std::string>& names, std::vector<int>& order,
+                         std::vector<float>& values, std::string& error)
+{
+    if (list == "RGB") // the synonyms oiiotool accepts
+        list = "R,G,B";
+    else if (list == "RGBA")
+        list = "R,G,B,A";
+    const char* defaults[] = {"R", "G", "B", "A", "Z"};
+    for (const std::string& item : Strutil::splits(list, ",")) {
+        size_t eq          = item.find('=');
+        std::string target = eq == std::string::npos ? "" : item.substr(0, eq);
+        std::string source = eq == std::string::npos ? item : item.substr(eq + 1);
+        int channel        = spec.channelindex(source);
+        if (channel < 0 && Strutil::string_is_int(source) && eq == std::string::npos)
+            channel = Strutil::stoi(source);
+        float value = 0.0f;
+        if (channel < 0 &&
+            !(eq != std::string::npos && Strutil::string_is_float(source))) {
+            error = format("--ch: no channel '{}'{} (channels: {})", source,
+                           did_you_mean(source, spec.channelnames),
+                           Strutil::join(spec.channelnames, ","));
+            return false;
+        }
+        if (channel >= spec.nchannels) {
+            error = format("--ch: channel index {} is out of range (the image has {})",
+                           channel, spec.nchannels);
+            return false;
+        }
+        if (channel < 0) value = Strutil::stof(source);
+        size_t c = names.size();
+        if (target.empty())
+            target = channel >= 0 ? spec.channelnames[channel]
+                                  : (c <= 4 ? defaults[c] : format("channel{}", c));
+        names.push_back(target);
+        order.push_back(channel);
+        values.push_back(value);
+    }
+    return true;
+}
+
+bool action_channels(Session& s, const Invocation& inv)
+{
+    std::vector<StackImage> inputs;
+    if (!s.pop(1, inv.token, inv.command.name, inputs)) return false;
+    const ImageBuf& src = *inputs[0].buf;
+    std::vector<std::string> names;
+    std::vector<int> order;
+    std::vector<float> values;
+    std::string error;
+    if (!decode_channel_list(src.spec(), inv.args[0], names, order, values, error))
+        return s.fail(inv.token + 1, error);
+    auto result = std::make_shared<ImageBuf>();
+    if (!ImageBufAlgo::channels(*result, src, int(names.size()), order, values, names,
+                                false, s.options.threads))
+        return s.fail(inv.token, "--ch: " + result->geterror());
+    StackImage image{result, {}, inv.command.name, inv.token};
+    for (size_t c = 0; c < names.size(); ++c) // a renamed channel keeps its format
+        if (order[c] >= 0)
+            if (auto it = inputs[0].formats.find(src.spec().channelnames[order[c]]);
+                it != inputs[0].formats.end())
+                image.formats[names[c]] = it->second;
+    s.push(std::move(image));
+    return true;
+}
+
+bool action_flatten(Session& s, const Invocation& inv)
+{
+    return apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+        return ImageBufAlgo::flatten(dst, *in[0].buf, {}, s.options.threads);
+    });
+}
+
+bool action_add(Session& s, const Invocation& inv)
+{
+    return apply(s, inv, 2, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+        return ImageBufAlgo::add(dst, *in[0].buf, *in[1].buf, {}, s.options.threads);
+    });
+}
+
+bool action_sub(Session& s, const Invocation& inv)
+{
+    return apply(s, inv, 2, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+        return ImageBufAlgo::sub(dst, *in[0].buf, *in[1].buf, {}, s.options.threads);
+    });
+}
+
+// --- colour -----------------------------------------------------------------
+
+bool action_colorconfig(Session& s, const Invocation& inv)
+{
+    s.options.colorconfig = inv.args[0];
+    return s.color(inv.token + 1) != nullptr; // fail here, not at first use
+}
+
+bool action_colorconvert(Session& s, const Invocation& inv)
+{
+    ColorConfig* config       = s.oiio_color(inv.token);
+    const ColorContext* color = s.color(inv.token);
+    if (!config || !color) return false;
+    for (int k = 0; k < 2; ++k)
+        if (!color->has_colorspace(inv.args[k]))
+            return s.fail(
+                inv.token + 1 + k,
+                format("--colorconvert: no colour space '{}' in '{}'{} (known: {})",
+                       inv.args[k], color->path(),
+                       did_you_mean(inv.args[k], color->colorspace_names()),
+                       Strutil::join(color->colorspace_names(), ", ")));
+    bool unpremult = modifier_flag(inv, "unpremult", false);
+    return apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+        return ImageBufAlgo::colorconvert(dst, *in[0].buf, inv.args[0], inv.args[1],
+                                          unpremult, "", "", config, {},
+                                          s.options.threads);
+    });
+}
+
+// --- denoising and measurement ---------------------------------------------
+
+bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
+{
+    params.plugins = &s.plugins();
+    params.color   = s.color(inv.token);
+    if (!params.color) return false;
+    params.filter = modifier(inv, "filter", params.filter);
+    std::string error;
+    const FilterPlugin* plugin = params.plugins->find(params.filter, error);
+    if (!plugin) return s.fail(inv.token, "--denoise: " + error);
+    std::vector<std::string> plugin_names;
+    for (int i = 0; i < plugin->descriptor().num_params; ++i)
+        plugin_names.emplace_back(plugin->descriptor().params[i].name);
+    std::vector<std::string> all = kDenoiseModifiers;
+    all.insert(all.end(), plugin_names.begin(), plugin_names.end());
+    for (const auto& [name, value] : inv.command.modifiers) {
+        if (std::find(kDenoiseModifiers.begin(), kDenoiseModifiers.end(), name) !=
+            kDenoiseModifiers.end())
+            continue;
+        if (std::find(plugin_names.begin(), plugin_names.end(), name) ==
+            plugin_names.end())
+            return s.fail(
+                inv.token,
+                format("--denoise: unknown modifier '{}'{} (filter '{}' takes: {}; "
+                       "--denoise takes: {})",
+                       name, did_you_mean(name, all), params.filter,
+                       Strutil::join(plugin_names, ", "),
+                       Strutil::join(kDenoiseModifiers, ", ")));
+        params.filter_params[name] = value;
+    }
+    DenoiseLayers& layers = params.layers;
+    layers.color          = modifier(inv, "color", layers.color);
+    layers.direct         = modifier(inv, "direct", layers.direct);
+    layers.indirect       = modifier(inv, "indirect", layers.indirect);
+    layers.mask           = modifier(inv, "mask", layers.mask);
+    layers.gradient       = modifier(inv, "gradient", layers.gradient);
+    layers.alpha          = modifier(inv, "alpha", layers.alpha);
+    params.colorspace     = modifier(inv, "colorspace");
+    params.xyz            = modifier(inv, "xyz");
+    params.warn           = [&s](const std::string& message) { s.warn(message); };
+    params.progress       = !s.options.quiet;
+    return true;
+}
+
+bool action_denoise(Session& s, const Invocation& inv)
+{
+    DenoiseParams params;
+    if (s.stack.empty())
+        return s.fail(inv.token, "--denoise has no image to denoise: the stack is empty");
+    if (!denoise_params(s, inv, params)) return false;
+    bool ok = apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+        return denoise(dst, *in[0].buf, params, {}, s.options.threads);
+    });
+    if (!ok) return false;
+    // The filtered layer is stored like the layer it was made from.
+    StackImage& top  = s.stack.back();
+    std::string from = params.layers.indirect;
+    for (const char* c : {"R", "G", "B"})
+        if (auto it = top.formats.find(layer_channel(from, c)); it != top.formats.end())
+            top.formats[layer_channel(from + kDenoisedSuffix, c)] = it->second;
+    return true;
+}
+
+bool action_rmslab(Session& s, const Invocation& inv)
+{
+    LabErrorParams params;
+    params.color = s.color(inv.token);
+    if (!params.color) return false;
+    params.layer      = modifier(inv, "layer");
+    params.colorspace = modifier(inv, "colorspace");
+    params.xyz        = modifier(inv, "xyz");
+    std::vector<StackImage> inputs;
+    if (!s.pop(2, inv.token, inv.command.name, inputs)) return false;
+    StackImage delta{std::make_shared<ImageBuf>(), {}, "--rmslab", inv.token, true};
+    double rms = 0;
+    if (!lab_error(*delta.buf, *inputs[0].buf, *inputs[1].buf, params, rms, {},
+                   s.options.threads))
+        return s.fail(inv.token, "--rmslab: " + delta.buf->geterror());
+    std::printf("RMS Lab error (eq. 3) of %s vs %s%s: %.6g\n", inputs[0].label.c_str(),
+                inputs[1].label.c_str(),
+                params.layer.empty() ? "" : (" layer " + params.layer).c_str(), rms);
+    std::string out = modifier(inv, "out");
+    return out.empty() || s.write(delta, out, inv.token, "float", s.options.compression);
+}
+
+// --- inspection and help ----------------------------------------------------
+
+bool action_info(Session& s, const Invocation& inv)
+{
+    if (s.stack.empty())
+        return s.fail(inv.token, "--info has no image to describe: the stack is empty");
+    StackImage& top       = s.stack.back();
+    const ImageSpec& spec = top.buf->spec();
+    std::printf("%s : %4d x %4d, %d channel, %s%s\n", top.label.c_str(), spec.width,
+                spec.height, spec.nchannels, spec.format.c_str(),
+                top.buf->deep() ? " deep" : "");
+    std::printf("    channel list: %s\n", Strutil::join(spec.channelnames, ", ").c_str());
+    std::printf(
+        "    data window: (%d, %d) - (%d, %d)   display window: (%d, %d) - (%d, %d)\n",
+        spec.x, spec.y, spec.x + spec.width - 1, spec.y + spec.height - 1, spec.full_x,
+        spec.full_y, spec.full_x + spec.full_width - 1,
+        spec.full_y + spec.full_height - 1);
+    if (s.options.verbose || modifier_flag(inv, "verbose", false))
+        for (const ParamValue& p : spec.extra_attribs)
+            std::printf("    %s: %s\n", p.name().c_str(),
+                        spec.metadata_val(p, true).c_str());
+    top.used = true;
+    return true;
+}
+
+bool action_help(Session& s, const Invocation&)
+{
+    std::fputs(help_text().c_str(), stdout);
+    s.stop();
+    return true;
+}
+
+bool action_list_filters(Session& s, const Invocation& inv)
+{
+    const PluginRegistry& plugins  = s.plugins();
+    std::vector<std::string> names = plugins.names();
+    if (names.empty())
+        return s.fail(inv.token, format("no filter plugins found (searched: {}); set "
+                                        "$GKDENOISE_PLUGIN_PATH",
+                                        Strutil::join(plugins.search_path(), ":")));
+    for (const std::string& name : names) {
+        std::string error;
+        const FilterPlugin* plugin = plugins.find(name, error);
+        if (!plugin) return s.fail(inv.token, error);
+        std::printf("%-14s %s\n", name.c_str(), plugin->descriptor().summary);
+    }
+    return true;
+}
+
+bool action_help_filter(Session& s, const Invocation& inv)
+{
+    std::string error;
+    const FilterPlugin* plugin = s.plugins().find(inv.args[0], error);
+    if (!plugin) return s.fail(inv.token + 1, error);
+    std::fputs(plugin->help_text().c_str(), stdout);
+    return true;
+}
+
+// --- options ----------------------------------------------------------------
+
+bool option_datatype(Session& s, const Invocation& inv)
+{
+    if (!check_datatype(s, inv.token + 1, inv.args[0])) return false;
+    s.options.datatype = inv.args[0];
+    return true;
+}
+
+bool option_compression(Session& s, const Invocation& inv)
+{
+    s.options.compression = inv.args[0];
+    return true;
+}
+
+bool option_threads(Session& s, const Invocation& inv)
+{
+    if (!Strutil::string_is_int(inv.args[0]) || Strutil::stoi(inv.args[0]) < 0)
+        return s.fail(inv.token + 1,
+                      format("--threads needs a count >= 0 (0 = all cores), "
+                             "not '{}'",
+                             inv.args[0]));
+    s.options.threads = Strutil::stoi(inv.args[0]);
+    return true;
+}
+
+bool option_verbose(Session& s, const Invocation&)
+{
+    return s.options.verbose = true;
+}
+bool option_quiet(Session& s, const Invocation&)
+{
+    return s.options.quiet = true;
+}
+bool option_runstats(Session& s, const Invocation&)
+{
+    return s.options.runstats = true;
+}
+// Read before the run, when the frame list is made; here it only consumes its argument.
+bool option_frames(Session&, const Invocation&)
+{
+    return true;
+}
+
+} // namespace
+
+const std::vector<CommandSpec>& command_table()
+{
+    static const std::vector<CommandSpec> table = {
+        {"-i",
+         "FILE",
+         1,
+         "Read FILE and push it (same as a bare FILE)",
+         {},
+         false,
+         action_input,
+         "Stack and I/O"},
+        {"-o",
+         "FILE",
+         1,
+         "Write the top image to FILE (via a temporary file and a rename)",
+         {"datatype", "compression"},
+         false,
+         action_output,
+         "Stack and I/O"},
+        {"--ch",
+         "LIST",
+         1,
+         "Select/reorder/rename channels: R,G,B | 0,2 | Y=R | A=1.0 (oiiotool syntax)",
+         {},
+         false,
+         action_channels,
+         "Stack and I/O"},
+        {"--flatten",
+         "",
+         0,
+         "Flatten a deep image to a flat one",
+         {},
+         false,
+         action_flatten,
+         "Stack and I/O"},
+        {"--add", "", 0, "Pop B then A, push A + B", {}, false, action_add, "Arithmetic"},
+        {"--sub", "", 0, "Pop B then A, push A - B", {}, false, action_sub, "Arithmetic"},
+        {"--colorconfig",
+         "FILE",
+         1,
+         "Use the OCIO config FILE (default: $OCIO, else shipped)",
+         {},
+         false,
+         action_colorconfig,
+         "Colour"},
+        {"--colorconvert",
+         "FROM TO",
+         2,
+         "Convert the top image between OCIO colour spaces",
+         {"unpremult"},
+         false,
+         action_colorconvert,
+         "Colour"},
+        {"--denoise", "", 0,
+         "Denoise the indirect layer in CIE Lab; beauty = direct + filtered indirect",
+         kDenoiseModifiers, true, action_denoise, "Denoising and measurement"},
+        {"--rmslab",
+         "",
+         0,
+         "Print the RMS CIE Lab distance (paper eq. 3) of the top two images; pops both",
+         {"out", "layer", "colorspace", "xyz"},
+         false,
+         action_rmslab,
+         "Denoising and measurement"},
+        {"--info",
+         "",
+         0,
+         "Describe the top image (-v or :verbose=1 adds metadata)",
+         {"verbose"},
+         false,
+         action_info,
+         "Inspection and help"},
+        {"--help",
+         "",
+         0,
+         "Print this help",
+         {},
+         false,
+         action_help,
+         "Inspection and help"},
+        {"--list-filters",
+         "",
+         0,
+         "List the filter plugins found",
+         {},
+         false,
+         action_list_filters,
+         "Inspection and help"},
+        {"--help-filter",
+         "NAME",
+         1,
+         "Print a filter's method and parameter table",
+         {},
+         false,
+         action_help_filter,
+         "Inspection and help"},
+        {"-d",
+         "TYPE",
+         1,
+         "Output data type: uint8 int8 uint16 int16 uint32 int32 half float "
+         "double (default: as read)",
+         {},
+         false,
+         option_datatype,
+         "Options"},
+        {"--compression",
+         "NAME",
+         1,
+         "Output compression (e.g. zip, piz, dwaa, none)",
+         {},
+         false,
+         option_compression,
+         "Options"},
+        {"--threads",
+         "N",
+         1,
+         "Threads to use (0 = all cores)",
+         {},
+         false,
+         option_threads,
+         "Options"},
+        {"--frames",
+         "RANGE",
+         1,
+         "Frames for '#'/'@' wildcards: 1-10, 1-10x2, 3,5,7",
+         {},
+         false,
+         option_frames,
+         "Options"},
+        {"-v", "", 0, "Verbose messages", {}, false, option_verbose, "Options"},
+        {"-q",
+         "",
+         0,
+         "Quiet: errors only, no warnings or progress",
+         {},
+         false,
+         option_quiet,
+         "Options"},
+        {"--runstats",
+         "",
+         0,
+         "Print time and memory used at the end",
+         {},
+         false,
+         option_runstats,
+         "Options"},
+    };
+    return table;
+}
+
+const CommandSpec* find_command(const std::string& name)
+{
+    for (const CommandSpec& spec : command_table())
+        if (spec.name == name) return &spec;
+    return nullptr;
+}
+
+std::vector<std::string> command_names()
+{
+    std::vector<std::string> names;
+    for (const CommandSpec& spec : command_table())
+        names.push_back(spec.name);
+    return names;
+}
+
+std::string help_text()
+{
+    std::string text =
+        R"(gkdenoise -- denoise path-traced participating media (gradient kernel, CIE Lab)
+
+Usage: gkdenoise [ARGS...]
+
+The command line is read left to right, like oiiotool's. An image name pushes
+that image onto a stack; a command pops its inputs and pushes its result.
+Modifiers follow a command after colons: --cmd:name=value:name=value.
+Unknown commands and modifiers are errors; '-o' writes the top image.
+
+Examples:
+  gkdenoise shot.exr --denoise -o shot_dn.exr
+  gkdenoise shot.exr --denoise:filter=bilateral:sigma_d=3 -o shot_dn.exr
+  gkdenoise shot.#.exr --denoise -o shot_dn.#.exr --frames 1-10
+  gkdenoise shot_dn.exr reference.exr --rmslab:out=deltaE.exr
+  gkdenoise deep.exr --flatten --ch R,G,B,A -d half -o flat.exr
+
+--denoise modifiers: filter=NAME (default gradient; see --list-filters) and
+  that filter's parameters (see --help-filter NAME); layer names color=
+  (default: unprefixed R,G,B) direct= indirect= mask= gradient= alpha=;
+  colorspace= (default: the file's oiio:ColorSpace, else scene_linear);
+  xyz= (only if the config lacks the cie_xyz_d65_interchange role).
+)";
+    std::string group;
+    for (const CommandSpec& spec : command_table()) {
+        if (spec.group != group) {
+            group = spec.group;
+            text += "\n" + group + ":\n";
+        }
+        std::string usage =
+            spec.name + (spec.synopsis.empty() ? "" : " " + spec.synopsis);
+        text += format("  {:<22} {}\n", usage, spec.help);
+        if (!spec.modifiers.empty())
+            text += format("  {:<22}   modifiers: {}{}\n", "",
+                           Strutil::join(spec.modifiers, ", "),
+                           spec.plugin_modifiers ? ", and the filter's parameters" : "");
+    }
+    return text;
+}
+
+} // namespace gk::cli

@@ -1,0 +1,22 @@
+// Frame sequences, the oiiotool way: '#' (four digits) and '@' (one digit
+// each) wildcards, inline ranges ("shot.1-10#.exr") and --frames.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace gk::cli {
+
+/// If `token` holds a frame wildcard, its printf form ("shot.%04d.exr") in
+/// `pattern`, any inline frame range in `inline_frames`, and true.
+bool frame_pattern(const std::string& token, std::string& pattern,
+                   std::string& inline_frames);
+
+/// The frame numbers of a range description ("1-10", "1-10x2", "3,5,7").
+bool parse_frames(const std::string& description, std::vector<int>& frames,
+                  std::string& error);
+
+/// `token` with its wildcard replaced by `frame`, or `token` unchanged.
+std::string substitute_frame(const std::string& token, int frame);
+
+} // namespace gk::cli

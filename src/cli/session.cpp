@@ -1,0 +1,270 @@
+#include "cli/session.h"
+
+#include <cstdio>
+
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/strutil.h>
+#include <OpenImageIO/sysutil.h>
+#include <OpenImageIO/timer.h>
+
+#include "cli/commands.h"
+#include "cli/frames.h"
+#include "common/atomic_output.h"
+#include "common/spelling.h"
+
+namespace gk::cli {
+
+using namespace OIIO;
+using Strutil::fmt::format;
+
+Session::Session(std::vector<std::string> args) : args_(std::move(args)) {}
+
+bool Session::fail(int token, const std::string& message)
+{
+    std::string frame = frame_ >= 0 ? format(" (frame {})", frame_) : "";
+    std::fprintf(stderr, "gkdenoise: error%s: %s\n%s\n", frame.c_str(), message.c_str(),
+                 mark_token(args_, token).c_str());
+    return false;
+}
+
+void Session::warn(const std::string& message)
+{
+    if (!options.quiet) std::fprintf(stderr, "gkdenoise: warning: %s\n", message.c_str());
+}
+
+void Session::note(const std::string& message)
+{
+    if (options.verbose && !options.quiet)
+        std::fprintf(stderr, "gkdenoise: %s\n", message.c_str());
+}
+
+bool Session::push_file(const std::string& filename, int token)
+{
+    auto buf = std::make_shared<ImageBuf>(filename);
+    if (!buf->read(0, 0, /*force=*/true))
+        return fail(token, format("cannot read '{}': {}", filename, buf->geterror()));
+    StackImage image{buf, {}, filename, token};
+    const ImageSpec& native = buf->nativespec();
+    for (int c = 0; c < native.nchannels; ++c)
+        image.formats[native.channel_name(c)] = native.channelformat(c);
+    note(format("read {} ({}x{}, {} channels)", filename, native.width, native.height,
+                native.nchannels));
+    stack.push_back(std::move(image));
+    return true;
+}
+
+bool Session::pop(int n, int token, const std::string& who, std::vector<StackImage>& out)
+{
+    if (int(stack.size()) < n)
+        return fail(token,
+                    format("{} needs {} image(s) on the stack but there {} {}", who, n,
+                           stack.size() == 1 ? "is" : "are", stack.size()));
+    out.assign(stack.end() - n, stack.end());
+    stack.resize(stack.size() - n);
+    return true;
+}
+
+const ColorContext* Session::color(int token)
+{
+    std::string path = ColorContext::choose_config_path(options.colorconfig);
+    if (color_ && colorconfig_loaded_ == path) return color_.get();
+    std::string error;
+    color_ = ColorContext::load(path, error);
+    oiio_color_.reset();
+    colorconfig_loaded_ = color_ ? path : "";
+    if (!color_) fail(token, error);
+    return color_.get();
+}
+
+ColorConfig* Session::oiio_color(int token)
+{
+    const ColorContext* ctx = color(token);
+    if (!ctx) return nullptr;
+    if (!oiio_color_) oiio_color_ = std::make_unique<ColorConfig>(ctx->path());
+    if (oiio_color_->has_error()) {
+        fail(token, format("OpenImageIO cannot use OCIO config '{}': {}", ctx->path(),
+                           oiio_color_->geterror()));
+        return nullptr;
+    }
+    return oiio_color_.get();
+}
+
+const PluginRegistry& Session::plugins()
+{
+    if (!plugins_) plugins_ = std::make_unique<PluginRegistry>();
+    return *plugins_;
+}
+
+// The formats -o writes: -d if given, else each channel's format as read.
+static std::vector<TypeDesc> output_formats(const StackImage& image,
+                                            const std::string& datatype)
+{
+    const ImageSpec& spec = image.buf->spec();
+    if (!datatype.empty())
+        return std::vector<TypeDesc>(spec.nchannels, TypeDesc(datatype));
+    std::vector<TypeDesc> formats;
+    for (const std::string& name : spec.channelnames) {
+        auto it = image.formats.find(name);
+        formats.push_back(it != image.formats.end() ? it->second : spec.format);
+    }
+    return formats;
+}
+
+bool Session::write(StackImage& image, const std::string& filename, int token,
+                    const std::string& datatype, const std::string& compression)
+{
+    ImageBuf& buf = *image.buf;
+    if (!compression.empty()) buf.specmod().attribute("compression", compression);
+    // Like oiiotool: a format without display windows (TIFF, PNG...) gets the
+    // display window's pixels, cropped or padded, rather than a shifted image.
+    auto output = ImageOutput::create(filename);
+    ImageBuf cropped;
+    ImageBuf* to_write = &buf;
+    if (output && !output->supports("displaywindow") && buf.roi() != buf.roi_full() &&
+        !buf.deep()) {
+        cropped  = ImageBufAlgo::crop(buf, buf.roi_full());
+        to_write = &cropped;
+    }
+    to_write->set_write_format(output_formats(image, datatype));
+    std::string temp = temporary_sibling(filename), error;
+    if (!to_write->write(temp)) {
+        discard_temporary(temp);
+        return fail(token,
+                    format("cannot write '{}': {}", filename, to_write->geterror()));
+    }
+    if (!commit_temporary(temp, filename, error)) return fail(token, error);
+    image.used = true;
+    note(format("wrote {}", filename));
+    return true;
+}
+
+bool Session::run_frame(const std::vector<std::string>& tokens)
+{
+    stack.clear();
+    for (int i = 1; i < int(tokens.size());) {
+        const std::string& token = tokens[i];
+        if (!is_command(token)) {
+            if (!push_file(token, i)) return false;
+            ++i;
+            continue;
+        }
+        Invocation inv;
+        inv.token = i;
+        std::string error;
+        if (!parse_command_token(token, inv.command, error)) return fail(i, error);
+        const CommandSpec* spec = find_command(inv.command.name);
+        if (!spec)
+            return fail(i, format("unknown command '{}'{} (see gkdenoise --help)",
+                                  inv.command.name,
+                                  did_you_mean(inv.command.name, command_names())));
+        if (!spec->plugin_modifiers)
+            for (const auto& [name, value] : inv.command.modifiers)
+                if (std::find(spec->modifiers.begin(), spec->modifiers.end(), name) ==
+                    spec->modifiers.end())
+                    return fail(i, format("{} has no modifier '{}'{}{}", spec->name, name,
+                                          did_you_mean(name, spec->modifiers),
+                                          spec->modifiers.empty()
+                                              ? " (it takes none)"
+                                              : " (it takes: " +
+                                                    Strutil::join(spec->modifiers, ", ") +
+                                                    ")"));
+        if (i + spec->nargs >= int(tokens.size()))
+            return fail(i, format("{} needs {} argument(s): {} {}", spec->name,
+                                  spec->nargs, spec->name, spec->synopsis));
+        inv.args.assign(tokens.begin() + i + 1, tokens.begin() + i + 1 + spec->nargs);
+        Timer timer;
+        if (!spec->action(*this, inv)) return false;
+        if (options.runstats) note(format("{} took {:.3f}s", spec->name, timer()));
+        if (stopped_) return true;
+        i += 1 + spec->nargs;
+    }
+    return true;
+}
+
+bool Session::frame_list(std::vector<std::vector<std::string>>& frames)
+{
+    std::string range;
+    int range_token = -1;
+    bool wildcard   = false;
+    for (int i = 1; i < int(args_.size()); ++i) {
+        std::string pattern, inline_range;
+        if (args_[i] == "--frames" && i + 1 < int(args_.size())) {
+            range       = args_[i + 1];
+            range_token = ++i;
+        } else if (frame_pattern(args_[i], pattern, inline_range)) {
+            wildcard = true;
+            if (range.empty() && !inline_range.empty()) {
+                range       = inline_range;
+                range_token = i;
+            }
+        }
+    }
+    if (!wildcard) {
+        frames.push_back(args_);
+        return true;
+    }
+    std::vector<int> numbers;
+    std::string error;
+    if (range.empty())
+        return fail(0,
+                    "image names with '#' or '@' need a frame range: add --frames 1-10");
+    if (!parse_frames(range, numbers, error)) return fail(range_token, error);
+    for (int frame : numbers) {
+        std::vector<std::string> tokens = args_;
+        for (std::string& token : tokens)
+            if (!is_command(token)) token = substitute_frame(token, frame);
+        frames.push_back(std::move(tokens));
+    }
+    return true;
+}
+
+// Refuses an output that cannot be written before any filtering starts.
+bool Session::check_outputs_writable(const std::vector<std::vector<std::string>>& frames)
+{
+    for (const auto& tokens : frames)
+        for (int i = 1; i < int(tokens.size()); ++i) {
+            CommandToken command;
+            std::string error, path;
+            int at = i;
+            if (!is_command(tokens[i]) || !parse_command_token(tokens[i], command, error))
+                continue;
+            if (command.name == "-o" && i + 1 < int(tokens.size()))
+                path = tokens[at = i + 1];
+            else if (command.name == "--rmslab" && command.modifiers.count("out"))
+                path = command.modifiers["out"];
+            if (!path.empty() && !directory_is_writable(path, error))
+                return fail(at, format("cannot write '{}': {}", path, error));
+        }
+    return true;
+}
+
+void Session::warn_unused()
+{
+    for (const StackImage& image : stack)
+        if (!image.used)
+            warn(format("image '{}' (pushed at argument {}) was left on the stack unused",
+                        image.label, image.token));
+}
+
+int Session::run()
+{
+    Timer timer;
+    if (args_.size() <= 1) {
+        std::fputs(help_text().c_str(), stdout);
+        return 0;
+    }
+    std::vector<std::vector<std::string>> frames;
+    if (!frame_list(frames) || !check_outputs_writable(frames)) return 1;
+    for (size_t f = 0; f < frames.size(); ++f) {
+        if (frames.size() > 1) frame_ = int(f);
+        if (!run_frame(frames[f])) return 1;
+        if (stopped_) return 0;
+        warn_unused();
+    }
+    if (options.runstats)
+        std::fprintf(stderr, "gkdenoise: %.3fs, peak memory %.1f MB\n", timer(),
+                     Sysutil::memory_used(true) / (1024.0 * 1024.0));
+    return 0;
+}
+
+} // namespace gk::cli

@@ -1,0 +1,98 @@
+// The gkdenoise stack machine: the image stack, the options in force, and the
+// left-to-right run over one command line (once per frame of a sequence).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <OpenImageIO/color.h>
+#include <OpenImageIO/imagebuf.h>
+
+#include "cli/command_line.h"
+#include "denoise/color.h"
+#include "denoise/plugin_host.h"
+
+namespace gk::cli {
+
+/// An image on the stack, with the per-channel formats it came from so that
+/// -o writes what was read unless -d says otherwise (as oiiotool does).
+struct StackImage {
+    std::shared_ptr<OIIO::ImageBuf> buf;
+    std::map<std::string, OIIO::TypeDesc> formats; // channel name -> file format
+    std::string label;                             // file name or producing command
+    int token = 0;                                 // where it was pushed
+    bool used = false;                             // consumed, written or inspected
+};
+
+/// Options that later commands read; set by -d, --compression, --threads...
+struct Options {
+    std::string datatype; // -d; "" = the input's own formats
+    std::string compression;
+    int threads   = 0;
+    bool verbose  = false;
+    bool quiet    = false;
+    bool runstats = false;
+    std::string colorconfig; // --colorconfig; "" = $OCIO, else the shipped one
+};
+
+/// One token's parsed command, handed to its action.
+struct Invocation {
+    int token = 0; // index of the command token in args
+    CommandToken command;
+    std::vector<std::string> args;
+};
+
+class Session {
+public:
+    explicit Session(std::vector<std::string> args);
+
+    /// Runs the whole command line (every frame); returns the exit status.
+    int run();
+
+    // --- for the command actions -------------------------------------------
+    Options options;
+    std::vector<StackImage> stack;
+    const std::vector<std::string>& args() const { return args_; }
+
+    /// Reports an error at `token` (printed with the command line marked).
+    bool fail(int token, const std::string& message);
+    void warn(const std::string& message);
+    void note(const std::string& message); // only with -v
+
+    /// Reads `filename` and pushes it.
+    bool push_file(const std::string& filename, int token);
+    void push(StackImage image) { stack.push_back(std::move(image)); }
+    /// Pops `n` images (bottom first in the result), or fails naming `who`.
+    bool pop(int n, int token, const std::string& who, std::vector<StackImage>& out);
+
+    /// The colour context of the config in force (loaded once per config).
+    const ColorContext* color(int token);
+    /// OIIO's own ColorConfig on the same file, for IBA::colorconvert.
+    OIIO::ColorConfig* oiio_color(int token);
+    const PluginRegistry& plugins();
+
+    /// Writes `image` to `filename` through a temporary file and a rename.
+    bool write(StackImage& image, const std::string& filename, int token,
+               const std::string& datatype, const std::string& compression);
+
+    /// Stops the remaining tokens without an error (after --help).
+    void stop() { stopped_ = true; }
+
+private:
+    bool run_frame(const std::vector<std::string>& tokens);
+    bool check_outputs_writable(const std::vector<std::vector<std::string>>& frames);
+    bool frame_list(std::vector<std::vector<std::string>>& frames);
+    void warn_unused();
+
+    std::vector<std::string> args_; // as given, for error marking
+    std::string colorconfig_loaded_;
+    std::unique_ptr<ColorContext> color_;
+    std::unique_ptr<OIIO::ColorConfig> oiio_color_;
+    std::unique_ptr<PluginRegistry> plugins_;
+    bool stopped_ = false;
+    int frame_    = -1; // frame being run, -1 without a sequence
+};
+
+} // namespace gk::cli
