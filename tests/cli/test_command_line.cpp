@@ -1,0 +1,81 @@
+// The command-line grammar: modifiers, error marking, frame wildcards, help.
+#include <catch2/catch.hpp>
+
+#include "cli/command_line.h"
+#include "cli/commands.h"
+#include "cli/frames.h"
+
+using namespace gk::cli;
+
+TEST_CASE("a command token splits into its name and name=value modifiers",
+          "[command_line]")
+{
+    CommandToken t;
+    std::string error;
+    REQUIRE(parse_command_token("--denoise:filter=bilateral:sigma_d=3", t, error));
+    CHECK(t.name == "--denoise");
+    CHECK(t.modifiers.size() == 2);
+    CHECK(t.modifiers["filter"] == "bilateral");
+    CHECK(t.modifiers["sigma_d"] == "3");
+}
+
+TEST_CASE("a modifier value may contain colons that do not start a modifier",
+          "[command_line]")
+{
+    CommandToken t;
+    std::string error;
+    REQUIRE(parse_command_token("--rmslab:out=C:/x/err.exr:layer=indirect", t, error));
+    CHECK(t.modifiers["out"] == "C:/x/err.exr");
+    CHECK(t.modifiers["layer"] == "indirect");
+}
+
+TEST_CASE("a modifier without '=' or given twice is an error", "[command_line]")
+{
+    CommandToken t;
+    std::string error;
+    CHECK_FALSE(parse_command_token("--denoise:bilateral", t, error));
+    CHECK_THAT(error, Catch::Contains("name=value"));
+    CHECK_FALSE(parse_command_token("--denoise:radius=2:radius=3", t, error));
+    CHECK_THAT(error, Catch::Contains("twice"));
+}
+
+TEST_CASE("negative numbers and '-' are not commands", "[command_line]")
+{
+    CHECK(is_command("-o"));
+    CHECK(is_command("--add"));
+    CHECK_FALSE(is_command("-1.5"));
+    CHECK_FALSE(is_command("-"));
+    CHECK_FALSE(is_command("in.exr"));
+}
+
+TEST_CASE("the error marker sits under the failing token", "[command_line]")
+{
+    std::string marked = mark_token({"gkdenoise", "in.exr", "--bogus", "-o", "x.exr"}, 2);
+    auto newline       = marked.find('\n');
+    std::string line = marked.substr(0, newline), carets = marked.substr(newline + 1);
+    CHECK(carets.find('^') == line.find("--bogus"));
+    CHECK(carets.size() - carets.find('^') == std::string("--bogus").size());
+}
+
+TEST_CASE("'#' is four digits and each '@' one digit, as in oiiotool", "[command_line]")
+{
+    CHECK(substitute_frame("shot.#.exr", 7) == "shot.0007.exr");
+    CHECK(substitute_frame("shot.@@.exr", 7) == "shot.07.exr");
+    CHECK(substitute_frame("plain.exr", 7) == "plain.exr");
+    std::vector<int> frames;
+    std::string error;
+    REQUIRE(parse_frames("1-5x2", frames, error));
+    CHECK(frames == std::vector<int>{1, 3, 5});
+    CHECK_FALSE(parse_frames("one-ten", frames, error));
+}
+
+TEST_CASE("--help names every command of the table with its help line", "[command_line]")
+{
+    std::string help = help_text();
+    for (const CommandSpec& command : command_table()) {
+        INFO(command.name);
+        CHECK_THAT(help, Catch::Contains(command.name) && Catch::Contains(command.help));
+    }
+    CHECK_THAT(help,
+               Catch::Contains("left to right") && Catch::Contains("--cmd:name=value"));
+}

@@ -1,0 +1,246 @@
+// The --denoise pipeline against the plugins run directly: the mask blend,
+// beauty = direct + filtered indirect, what is kept, and NaN repair.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include <OpenImageIO/imagebufalgo.h>
+
+#include "denoise/denoise_op.h"
+#include "test_support.h"
+
+using namespace gk;
+using namespace OIIO;
+
+namespace {
+
+struct Fixture {
+    PluginRegistry plugins;
+    std::unique_ptr<ColorContext> color;
+    Fixture()
+    {
+        std::string error;
+        color = ColorContext::load(test::shipped_ocio_config(), error);
+        REQUIRE(color);
+    }
+    DenoiseParams params(const std::string& filter = "gradient") const
+    {
+        DenoiseParams p;
+        p.plugins                 = &plugins;
+        p.color                   = color.get();
+        p.filter                  = filter;
+        p.filter_params["radius"] = "2";
+        return p;
+    }
+};
+
+std::vector<float> channels_of(const ImageBuf& buf, const std::string& layer)
+{
+    std::vector<int> idx;
+    std::string error;
+    REQUIRE(find_layer(buf.spec(), layer, {"R", "G", "B"}, "test", idx, error));
+    std::vector<float> out(size_t(buf.spec().image_pixels()) * 3);
+    for (int k = 0; k < 3; ++k) {
+        ROI one     = buf.roi();
+        one.chbegin = idx[k];
+        one.chend   = idx[k] + 1;
+        buf.get_pixels(one, TypeFloat, out.data() + k, 3 * sizeof(float),
+                       3 * sizeof(float) * buf.spec().width);
+    }
+    return out;
+}
+
+// The reference: the indirect light through Lab, one plugin run by hand with
+// its defaults (plus radius 2) and a normalised gradient, and back.
+std::vector<float> plugin_result(const Fixture& f, const ImageBuf& src,
+                                 const std::string& filter)
+{
+    std::string error;
+    const FilterPlugin* plugin = f.plugins.find(filter, error);
+    REQUIRE(plugin);
+    std::vector<double> values;
+    REQUIRE(plugin->resolve_params({{"radius", "2"}}, values, error));
+    int w = src.spec().width, h = src.spec().height;
+    std::vector<float> lab = channels_of(src, "indirect");
+    REQUIRE(rgb_to_lab(*f.color, "lin_rec709", "CIE-XYZ-D65", lab.data(), w, h, error));
+    std::vector<float> gradient(lab.size());
+    std::vector<int> gidx;
+    REQUIRE(find_layer(src.spec(), "gradient", {"X", "Y", "Z"}, "g", gidx, error));
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float g[3], len = 0;
+            for (int c = 0; c < 3; ++c) {
+                g[c] = src.getchannel(src.spec().x + x, src.spec().y + y, 0, gidx[c]);
+                len += g[c] * g[c];
+            }
+            for (int c = 0; c < 3; ++c)
+                gradient[3 * (size_t(y) * w + x) + c] = g[c] / std::sqrt(len);
+        }
+    std::vector<float> out(lab.size());
+    REQUIRE(plugin->run(w, h, lab.data(), gradient.data(), out.data(), values, 1, error));
+    REQUIRE(lab_to_rgb(*f.color, "lin_rec709", "CIE-XYZ-D65", out.data(), w, h, error));
+    return out;
+}
+
+void check_close(const std::vector<float>& actual, const std::vector<float>& expected)
+{
+    REQUIRE(actual.size() == expected.size());
+    for (size_t i = 0; i < actual.size(); ++i) {
+        INFO("value " << i);
+        CHECK(actual[i] == Approx(expected[i]).epsilon(1e-5).margin(1e-6));
+    }
+}
+
+ImageBuf denoised(const Fixture& f, const ImageBuf& src,
+                  const std::string& filter = "gradient")
+{
+    ImageBuf dst;
+    bool ok = denoise(dst, src, f.params(filter));
+    INFO(dst.geterror());
+    REQUIRE(ok);
+    return dst;
+}
+
+} // namespace
+
+TEST_CASE("mask 1 gives the chosen filter, mask 0 the bilateral, 0.5 their average",
+          "[pipeline]")
+{
+    Fixture f;
+    ImageBuf one                 = test::make_render({16, 12, 1.0f});
+    ImageBuf zero                = test::make_render({16, 12, 0.0f});
+    ImageBuf half                = test::make_render({16, 12, 0.5f});
+    std::vector<float> chosen    = plugin_result(f, one, "gradient");
+    std::vector<float> bilateral = plugin_result(f, one, "bilateral");
+    REQUIRE(chosen != bilateral); // else the blend test could not fail
+
+    check_close(channels_of(denoised(f, one), "indirect_denoised"), chosen);
+    check_close(channels_of(denoised(f, zero), "indirect_denoised"), bilateral);
+    std::vector<float> average(chosen.size());
+    for (size_t i = 0; i < average.size(); ++i)
+        average[i] = 0.5f * (chosen[i] + bilateral[i]);
+    check_close(channels_of(denoised(f, half), "indirect_denoised"), average);
+}
+
+TEST_CASE("beauty is direct plus the filtered indirect and alpha is untouched",
+          "[pipeline]")
+{
+    Fixture f;
+    ImageBuf src                = test::make_render({16, 12, -1.0f});
+    ImageBuf dst                = denoised(f, src);
+    std::vector<float> direct   = channels_of(src, "direct");
+    std::vector<float> filtered = channels_of(dst, "indirect_denoised");
+    std::vector<float> beauty   = channels_of(dst, "");
+    for (size_t i = 0; i < beauty.size(); ++i)
+        CHECK(beauty[i] == Approx(direct[i] + filtered[i]).epsilon(1e-6));
+    CHECK(channels_of(dst, "indirect") == channels_of(src, "indirect"));
+    ImageBuf alpha_in  = ImageBufAlgo::channels(src, 1, {3});
+    ImageBuf alpha_out = ImageBufAlgo::channels(dst, 1, {3});
+    CHECK(ImageBufAlgo::compare(alpha_in, alpha_out, 0, 0).maxerror == 0);
+}
+
+TEST_CASE("every input channel, both windows and the metadata are kept", "[pipeline]")
+{
+    Fixture f;
+    ImageBuf src        = test::make_render({16, 12, 1.0f, /*overscan=*/3});
+    ImageBuf dst        = denoised(f, src, "bilateral");
+    const ImageSpec &in = src.spec(), &out = dst.spec();
+    CHECK(out.x == in.x);
+    CHECK(out.y == in.y);
+    CHECK(out.width == in.width);
+    CHECK(out.full_width == in.full_width);
+    CHECK(out.full_height == in.full_height);
+    REQUIRE(out.nchannels == in.nchannels + 3);
+    for (int c = 0; c < in.nchannels; ++c)
+        CHECK(out.channelnames[c] == in.channelnames[c]);
+    CHECK(out.channelnames[in.nchannels] == "indirect_denoised.R");
+    CHECK(out.get_int_attribute("gkrender:spp") == 16);
+    CHECK(out.get_string_attribute("oiio:ColorSpace") == "lin_rec709");
+    CHECK(out.get_string_attribute("gkdenoise:filter") == "bilateral");
+    CHECK_THAT(out.get_string_attribute("gkdenoise:params"), Catch::Contains("radius=2"));
+    // Data layers come through bit for bit.
+    for (const char* name : {"mask.Y", "gradient.X", "depth.Z", "variance.B"}) {
+        int c      = in.channelindex(name);
+        ImageBuf a = ImageBufAlgo::channels(src, 1, {c});
+        ImageBuf b = ImageBufAlgo::channels(dst, 1, {c});
+        INFO(name);
+        CHECK(ImageBufAlgo::compare(a, b, 0, 0).maxerror == 0);
+    }
+}
+
+TEST_CASE("NaN and Inf in the indirect light are reported and do not spread",
+          "[pipeline]")
+{
+    Fixture f;
+    ImageBuf src = test::make_render({16, 12, 1.0f});
+    int r        = src.spec().channelindex("indirect.R");
+    float nan = std::nanf(""), inf = INFINITY;
+    std::vector<float> px(src.nchannels());
+    src.getpixel(5, 4, px.data());
+    px[r] = nan;
+    src.setpixel(5, 4, px.data());
+    src.getpixel(10, 7, px.data());
+    px[r + 1] = inf;
+    src.setpixel(10, 7, px.data());
+
+    std::vector<std::string> warnings;
+    DenoiseParams params = f.params();
+    params.warn          = [&](const std::string& w) { warnings.push_back(w); };
+    ImageBuf dst;
+    REQUIRE(denoise(dst, src, params));
+    REQUIRE(warnings.size() == 1);
+    CHECK_THAT(warnings[0],
+               Catch::Contains("2 non-finite") && Catch::Contains("x=5, y=4"));
+    for (float v : channels_of(dst, "indirect_denoised"))
+        REQUIRE(std::isfinite(v));
+}
+
+TEST_CASE("a non-finite pixel is replaced by the mean of its finite neighbours",
+          "[pipeline]")
+{
+    // 3x3, centre NaN, one neighbour Inf: the centre gets the mean of the
+    // other seven; the Inf gets the mean of its finite neighbours, which do
+    // not include the (original) NaN centre.
+    std::vector<float> rgb(27);
+    for (int i = 0; i < 9; ++i)
+        for (int c = 0; c < 3; ++c)
+            rgb[3 * i + c] = float(i);
+    rgb[3 * 4]             = std::nanf("");
+    rgb[3 * 1 + 2]         = INFINITY;
+    NonFiniteReport report = repair_nonfinite(rgb.data(), 3, 3, 10, 20);
+    CHECK(report.count == 2);
+    CHECK(report.first_x == 11);
+    CHECK(report.first_y == 20);
+    CHECK(rgb[3 * 4] == Approx((0 + 2 + 3 + 5 + 6 + 7 + 8) / 7.0));
+    CHECK(rgb[3 * 1 + 2] == Approx((0 + 2 + 3 + 5) / 4.0));
+    CHECK(rgb[0] == 0.0f); // finite pixels untouched
+}
+
+TEST_CASE("a deep input is flattened before denoising", "[pipeline]")
+{
+    Fixture f;
+    ImageBuf flat  = test::make_render({8, 8, 1.0f});
+    ImageSpec spec = flat.spec();
+    spec.channelnames.push_back("Z");
+    spec.nchannels = int(spec.channelnames.size());
+    spec.z_channel = spec.nchannels - 1;
+    spec.deep      = true;
+    ImageBuf deep(spec);
+    std::vector<float> px(flat.nchannels());
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            deep.set_deep_samples(x, y, 0, 1);
+            flat.getpixel(x, y, px.data());
+            for (int c = 0; c < flat.nchannels(); ++c)
+                deep.set_deep_value(x, y, 0, c, 0, px[c]);
+            deep.set_deep_value(x, y, 0, spec.nchannels - 1, 0, 1.0f);
+        }
+    ImageBuf dst;
+    DenoiseParams params = f.params("bilateral");
+    bool ok              = denoise(dst, deep, params);
+    INFO(dst.geterror());
+    REQUIRE(ok);
+    CHECK_FALSE(dst.deep());
+    check_close(channels_of(dst, "indirect_denoised"),
+                channels_of(denoised(f, flat, "bilateral"), "indirect_denoised"));
+}

@@ -1,0 +1,176 @@
+// Errors and messages of the real gkdenoise binary: each is a clear message,
+// a non-zero exit status, and no output file.
+#include <catch2/catch.hpp>
+
+#include <OpenImageIO/imagebufalgo.h>
+
+#include "test_support.h"
+
+using namespace gk;
+using namespace OIIO;
+
+namespace {
+
+std::string render_file(const std::string& name, const test::RenderOptions& options = {})
+{
+    std::string path = test::scratch(name);
+    test::write_image(test::make_render(options), path);
+    return path;
+}
+
+// Runs gkdenoise and checks that it failed cleanly: non-zero exit, the
+// message, the command line with a marked token, and no `output` file.
+void check_refused(const std::string& arguments, const std::string& output,
+                   const std::string& message)
+{
+    test::RunResult r = test::gkdenoise(arguments);
+    INFO(r.output);
+    CHECK(r.status != 0);
+    CHECK_THAT(r.output, Catch::Contains("gkdenoise: error") &&
+                             Catch::Contains(message) && Catch::Contains("^"));
+    CHECK_FALSE(test::file_exists(output));
+}
+
+} // namespace
+
+TEST_CASE("a missing layer is an error listing the layers present", "[errors]")
+{
+    test::RenderOptions options;
+    options.with_gradient = false;
+    std::string in        = render_file("no_gradient.exr", options),
+                out       = test::scratch("ng_out.exr");
+    check_refused(in + " --denoise -o " + out, out, "has no layer 'gradient'");
+    check_refused(in + " --denoise -o " + out, out, "indirect, mask");
+    check_refused(in + " --denoise -o " + out, out, "pass --denoise:gradient=NAME");
+}
+
+TEST_CASE("a layer with the wrong channel count is an error", "[errors]")
+{
+    std::string in  = render_file("good.exr");
+    std::string two = test::scratch("two_channel_gradient.exr");
+    // Rename gradient.Z away so the layer has two channels.
+    ImageBuf src = test::make_render();
+    src.specmod().channelnames[src.spec().channelindex("gradient.Z")] = "other.Z";
+    test::write_image(src, two);
+    std::string out = test::scratch("cc_out.exr");
+    check_refused(two + " --denoise -o " + out, out, "layer 'gradient' has 2 channel(s)");
+}
+
+TEST_CASE("a sigma of zero or less is an error naming the parameter", "[errors]")
+{
+    std::string in = render_file("sigma.exr"), out = test::scratch("sigma_out.exr");
+    check_refused(in + " --denoise:radius=2:sigma_d=0 -o " + out, out, "sigma_d");
+    check_refused(in + " --denoise:radius=2:sigma_l=-1 -o " + out, out, "sigma_l");
+}
+
+TEST_CASE("a window larger than the image is an error", "[errors]")
+{
+    std::string in  = render_file("small.exr", {8, 10});
+    std::string out = test::scratch("small_out.exr");
+    check_refused(in + " --denoise -o " + out, out, "window 13x13 (radius=6) is larger");
+}
+
+TEST_CASE("an unwritable output is refused before any filtering", "[errors]")
+{
+    std::string in    = render_file("unwritable.exr");
+    std::string out   = test::scratch("no/such/dir/out.exr");
+    test::RunResult r = test::gkdenoise(in + " --denoise:radius=2 -o " + out);
+    INFO(r.output);
+    CHECK(r.status != 0);
+    CHECK_THAT(r.output,
+               Catch::Contains("cannot write") && Catch::Contains("does not exist"));
+    CHECK_THAT(r.output, !Catch::Contains("denoising"));
+}
+
+TEST_CASE("a misspelled command or modifier names the closest spelling", "[errors]")
+{
+    std::string in = render_file("typo.exr"), out = test::scratch("typo_out.exr");
+    check_refused(in + " --denoize -o " + out, out, "did you mean '--denoise'");
+    check_refused(in + " --denoise:sigma_dd=2 -o " + out, out, "did you mean 'sigma_d'");
+    check_refused(in + " --denoise:filter=gradiant -o " + out, out, "gradient");
+    check_refused(in + " --add:foo=1 -o " + out, out, "--add has no modifier 'foo'");
+}
+
+TEST_CASE("-o with an empty stack is an error", "[errors]")
+{
+    std::string out = test::scratch("empty_out.exr");
+    check_refused("-o " + out, out, "stack is empty");
+}
+
+TEST_CASE("images left unused on the stack are warned about", "[errors]")
+{
+    std::string a = render_file("unused_a.exr"), b = render_file("unused_b.exr");
+    test::RunResult r =
+        test::gkdenoise(a + " " + b + " -o " + test::scratch("unused_o.exr"));
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("warning") && Catch::Contains(a) &&
+                             Catch::Contains("unused"));
+}
+
+TEST_CASE("a denoised file has the filtered layer and names its filter", "[binary]")
+{
+    std::string in    = render_file("ok.exr", {16, 12, -1.0f, 2});
+    std::string out   = test::scratch("ok_out.exr");
+    test::RunResult r = test::gkdenoise(in + " --denoise:radius=2 -o " + out);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    ImageBuf result(out);
+    REQUIRE(result.read());
+    CHECK(result.spec().channelindex("indirect_denoised.G") >= 0);
+    CHECK(result.spec().get_string_attribute("gkdenoise:filter") == "gradient");
+    CHECK(result.spec().x == -2);
+    CHECK(result.spec().full_width == 16);
+}
+
+TEST_CASE("--list-filters lists the four filters of the paper", "[binary]")
+{
+    test::RunResult r = test::gkdenoise("--list-filters");
+    CHECK(r.status == 0);
+    for (const char* name : {"bilateral", "extbilateral", "trilateral", "gradient"})
+        CHECK_THAT(r.output, Catch::Contains(name));
+}
+
+TEST_CASE("a frame sequence runs the chain once per frame", "[binary]")
+{
+    for (int frame : {1, 2})
+        render_file(Strutil::fmt::format("seq.{:04d}.exr", frame),
+                    {8, 8, 1.0f, 0, true, unsigned(frame)});
+    test::RunResult r = test::gkdenoise(test::scratch("seq.#.exr") + " --ch R,G,B -o " +
+                                        test::scratch("seq_out.#.exr") + " --frames 1-2");
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    for (int frame : {1, 2}) {
+        ImageBuf in(test::scratch(Strutil::fmt::format("seq.{:04d}.exr", frame)));
+        ImageBuf out(test::scratch(Strutil::fmt::format("seq_out.{:04d}.exr", frame)));
+        REQUIRE(out.read());
+        CHECK(out.nchannels() == 3);
+        CHECK(ImageBufAlgo::compare(ImageBufAlgo::channels(in, 3, {}), out, 0, 0)
+                  .maxerror == 0);
+    }
+}
+
+TEST_CASE("--rmslab prints eq. 3 and writes the per-pixel Delta E", "[binary]")
+{
+    // Neutral greys: a* = b* = 0, so the distance is the L* difference,
+    // 100 - (116 * 0.18^(1/3) - 16).
+    auto grey = [](float level, const std::string& name) {
+        ImageBuf buf(ImageSpec(6, 4, 3, TypeFloat));
+        const float value[3] = {level, level, level};
+        ImageBufAlgo::fill(buf, value);
+        buf.specmod().attribute("oiio:ColorSpace", "lin_rec709");
+        test::write_image(buf, test::scratch(name));
+        return test::scratch(name);
+    };
+    std::string a = grey(1.0f, "white.exr"), b = grey(0.18f, "grey18.exr");
+    std::string err_image = test::scratch("deltaE.exr");
+    test::RunResult r     = test::gkdenoise(a + " " + b + " --rmslab:out=" + err_image);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    double expected = 100.0 - (116.0 * std::cbrt(0.18) - 16.0);
+    auto pos        = r.output.rfind(": ");
+    REQUIRE(pos != std::string::npos);
+    CHECK(std::stod(r.output.substr(pos + 2)) == Approx(expected).epsilon(1e-4));
+    ImageBuf delta(err_image);
+    REQUIRE(delta.read());
+    CHECK(delta.getchannel(3, 2, 0, 0) == Approx(expected).epsilon(1e-4));
+}
