@@ -174,7 +174,9 @@ bool Session::run_frame(const std::vector<std::string>& tokens)
         inv.args.assign(tokens.begin() + i + 1, tokens.begin() + i + 1 + spec->nargs);
         Timer timer;
         if (!spec->action(*this, inv)) return false;
-        if (options.runstats) note(format("{} took {:.3f}s", spec->name, timer()));
+        if (options.runstats)
+            std::fprintf(stderr, "gkdenoise: %s took %.3fs\n", spec->name.c_str(),
+                         timer());
         if (stopped_) return true;
         i += 1 + spec->nargs;
     }

@@ -52,13 +52,17 @@ std::string layer_of(const std::string& channel)
 
 std::string layers_present(const ImageSpec& spec)
 {
-    std::vector<std::string> layers;
+    std::vector<std::string> layers, unprefixed;
     for (const std::string& name : spec.channelnames) {
         std::string layer = layer_of(name);
-        if (layer.empty()) layer = "(unprefixed " + name + ")";
-        if (std::find(layers.begin(), layers.end(), layer) == layers.end())
+        if (layer.empty())
+            unprefixed.push_back(name);
+        else if (std::find(layers.begin(), layers.end(), layer) == layers.end())
             layers.push_back(layer);
     }
+    if (!unprefixed.empty())
+        layers.insert(layers.begin(),
+                      "(unprefixed " + Strutil::join(unprefixed, ",") + ")");
     return Strutil::join(layers, ", ");
 }
 

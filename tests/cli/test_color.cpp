@@ -83,7 +83,7 @@ TEST_CASE("the Lab round trip through OCIO returns the input to 1e-5, HDR values
     std::uniform_real_distribution<float> value(0.0f, 1.0f);
     std::vector<float> rgb;
     for (float scale : {0.001f, 0.1f, 1.0f, 16.0f, 1000.0f})
-        for (int i = 0; i < 64; ++i)
+        for (int i = 0; i < 60; ++i) // 20 pixels per scale
             rgb.push_back(scale * value(rng));
     for (const std::string space : {"lin_rec709", "ACEScg", "ACES2065-1"}) {
         std::vector<float> back = rgb;

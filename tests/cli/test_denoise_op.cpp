@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/strutil.h>
 
 #include "denoise/denoise_op.h"
 #include "test_support.h"
@@ -243,4 +244,26 @@ TEST_CASE("a deep input is flattened before denoising", "[pipeline]")
     CHECK_FALSE(dst.deep());
     check_close(channels_of(dst, "indirect_denoised"),
                 channels_of(denoised(f, flat, "bilateral"), "indirect_denoised"));
+}
+
+TEST_CASE("layer modifiers read layers of other names", "[pipeline]")
+{
+    Fixture f;
+    ImageBuf src = test::make_render({16, 12, 1.0f});
+    for (std::string& name : src.specmod().channelnames)
+        if (Strutil::starts_with(name, "indirect."))
+            name = "gi." + name.substr(9);
+        else if (name == "mask.Y")
+            name = "coverage.Y";
+    DenoiseParams params = f.params("bilateral");
+    ImageBuf dst;
+    CHECK_FALSE(denoise(dst, src, params));
+    CHECK_THAT(dst.geterror(), Catch::Contains("no layer 'indirect'") &&
+                                   Catch::Contains("gi, coverage") &&
+                                   Catch::Contains("--denoise:indirect=NAME"));
+    params.layers.indirect = "gi";
+    params.layers.mask     = "coverage";
+    ImageBuf renamed;
+    REQUIRE(denoise(renamed, src, params));
+    CHECK(renamed.spec().channelindex("gi_denoised.B") >= 0);
 }

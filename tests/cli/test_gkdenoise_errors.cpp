@@ -174,3 +174,22 @@ TEST_CASE("--rmslab prints eq. 3 and writes the per-pixel Delta E", "[binary]")
     REQUIRE(delta.read());
     CHECK(delta.getchannel(3, 2, 0, 0) == Approx(expected).epsilon(1e-4));
 }
+
+TEST_CASE("a denoised file keeps each channel's storage format", "[binary]")
+{
+    ImageBuf src = test::make_render();
+    std::vector<TypeDesc> formats(src.nchannels(), TypeHalf);
+    formats[src.spec().channelindex("depth.Z")] = TypeFloat;
+    src.set_write_format(formats);
+    std::string in = test::scratch("half.exr"), out = test::scratch("half_out.exr");
+    test::write_image(src, in);
+    test::RunResult r = test::gkdenoise(in + " --denoise:radius=2 -o " + out);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    ImageBuf result(out);
+    REQUIRE(result.read());
+    const ImageSpec& spec = result.nativespec();
+    CHECK(spec.channelformat(spec.channelindex("depth.Z")) == TypeFloat);
+    CHECK(spec.channelformat(spec.channelindex("R")) == TypeHalf);
+    CHECK(spec.channelformat(spec.channelindex("indirect_denoised.R")) == TypeHalf);
+}
