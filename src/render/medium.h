@@ -17,6 +17,8 @@
 // all three channels and the albedo is applied as path throughput.
 #pragma once
 
+#include <OpenImageIO/fmath.h>
+
 #include "geometry.h"
 #include "phase.h"
 #include "rng.h"
@@ -40,7 +42,9 @@ bool sample_t_maj(MediumSampler& medium, const Ray& ray, float t_begin, float t_
         if (seg.sigma_maj <= 0) return true; // empty space: nothing can collide here
         float t = seg.t0;
         for (;;) {
-            t -= std::log1p(-rng.uniform()) / seg.sigma_maj;
+            // OIIO's fast_log (max abs error 8e-6) instead of logf, which was
+            // 14% of the render in perf; 1 - u is exact for 24-bit uniforms.
+            t -= OIIO::fast_log(1.0f - rng.uniform()) / seg.sigma_maj;
             if (t >= seg.t1) return true;
             if (!on_collision(t, medium.sigma_t(ray.at(t)), seg.sigma_maj)) return false;
         }
