@@ -72,14 +72,15 @@ TEST_CASE("a window larger than the image is an error", "[errors]")
 
 TEST_CASE("an unwritable output is refused before any filtering", "[errors]")
 {
-    std::string in    = render_file("unwritable.exr");
-    std::string out   = test::scratch("no/such/dir/out.exr");
+    // The input also lacks a layer: had --denoise run first, that would be
+    // the error reported.
+    test::RenderOptions options;
+    options.with_gradient = false;
+    std::string in        = render_file("unwritable.exr", options);
+    std::string out       = test::scratch("no/such/dir/out.exr");
+    check_refused(in + " --denoise:radius=2 -o " + out, out, "does not exist");
     test::RunResult r = test::gkdenoise(in + " --denoise:radius=2 -o " + out);
-    INFO(r.output);
-    CHECK(r.status != 0);
-    CHECK_THAT(r.output,
-               Catch::Contains("cannot write") && Catch::Contains("does not exist"));
-    CHECK_THAT(r.output, !Catch::Contains("denoising"));
+    CHECK_THAT(r.output, Catch::Contains("cannot write") && !Catch::Contains("no layer"));
 }
 
 TEST_CASE("a misspelled command or modifier names the closest spelling", "[errors]")
