@@ -3,7 +3,10 @@
 // medians: the 400x400 13x13 comparison of issue 3, then the gradient
 // filter's growth with image size and window size.
 //
-//   bench_filters [--threads N] [--reps N] [--quick]
+//   bench_filters [--threads N] [--reps N] [--quick] [--only NAME]
+//
+// --only NAME times just that plugin at 400x400, 13x13, without OpenCV: the
+// short run to put under `valgrind --tool=callgrind` or `perf record`.
 //
 // GKDENOISE_FORCE_BASELINE=1 makes the host load the x86-64 baseline build
 // of the plugins instead of the x86-64-v3 one.
@@ -29,6 +32,7 @@ struct Options {
     int threads = 2;
     int reps    = 51; // for 400x400; bigger images scale this down
     bool quick  = false;
+    std::string only; // a single filter, for profiling
 };
 
 /// A noisy Lab image with a smoothly turning unit gradient field, like the
@@ -149,6 +153,13 @@ public:
         std::printf("gradient / OpenCV = %.2f\n\n", gradient_ms / opencv_ms);
     }
 
+    void single(const std::string& name)
+    {
+        const BenchImage img = make_image(400);
+        std::printf("%s, 400x400, 13x13: median of %d = %.2f ms\n", name.c_str(),
+                    opt_.reps, time_filter(name, img, 6, opt_.reps));
+    }
+
     void size_scaling()
     {
         std::printf("## gradient filter vs image size, 13x13 window\n\n");
@@ -203,9 +214,12 @@ Options parse_options(int argc, char** argv)
             opt.reps = std::max(1, std::atoi(argv[++i]));
         else if (arg == "--quick")
             opt.quick = true;
+        else if (arg == "--only" && i + 1 < argc)
+            opt.only = argv[++i];
         else {
             std::fprintf(stderr,
-                         "usage: bench_filters [--threads N] [--reps N] [--quick]\n");
+                         "usage: bench_filters [--threads N] [--reps N] [--quick] "
+                         "[--only NAME]\n");
             std::exit(2);
         }
     }
@@ -219,6 +233,10 @@ int main(int argc, char** argv)
     const Options opt = parse_options(argc, argv);
     Bench bench(opt);
     bench.print_header();
+    if (!opt.only.empty()) {
+        bench.single(opt.only);
+        return 0;
+    }
     bench.comparison();
     if (!opt.quick) {
         bench.size_scaling();

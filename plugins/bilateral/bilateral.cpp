@@ -2,6 +2,7 @@
 // that the paper's gradient kernel improves on.
 #include "common/bilateral_kernel.h"
 #include "common/plugin_job.h"
+#include "common/symmetric_window_filter.h"
 
 namespace {
 
@@ -31,7 +32,7 @@ int run(const gkd_filter_job* job)
             deinterleave(job->lab, job->width, job->height, padding_for_radius(radius));
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         const BilateralKernel kernel(lab, job->params[kSigmaL]);
-        filter_window(kernel, lab, spatial, job->out, job->nthreads);
+        filter_window_symmetric(kernel, lab, spatial, job->out, job->nthreads);
         return 0;
     });
 }

@@ -7,21 +7,22 @@
 namespace gkf {
 
 /// wD * wL = exp(-|x-y|^2 / 2 sigma_d^2 - |C(x) - Lab(y)|^2 / 2 sigma_l^2),
-/// folded into one exp. C is the image whose value stands for x in the range
-/// kernel; the neighbours y are always the noisy input.
+/// folded into one exp2. C is the image whose value stands for x in the range
+/// kernel; the neighbours y are always the noisy input. With C = the input
+/// itself the weight is symmetric (filter_window_symmetric applies).
 struct BilateralKernel {
-    const Planes3& centre_values;
-    vfloat range_scale; // -1 / (2 sigma_l^2)
+    Planes3View centre_values;
+    vfloat range_scale; // log2 wL = DeltaE^2 * range_scale
 
     BilateralKernel(const Planes3& centre_values, double sigma_l)
-        : centre_values(centre_values), range_scale(minus_half_inv_sq(sigma_l))
+        : centre_values(centre_values.view()),
+          range_scale(float(log2_gaussian_scale(sigma_l)))
     {
     }
     LabVec centre(size_t x) const { return load_lab(centre_values, x); }
-    vfloat weight(const LabVec& x, size_t, const LabVec& y, const SpatialTerm& s) const
+    vfloat weight(const LabVec& x, size_t, const LabVec& y, const vfloat& log2_wd) const
     {
-        return OIIO::fast_exp(
-            OIIO::simd::madd(distance2(x, y), range_scale, vfloat(s.exponent)));
+        return weight_exp2(OIIO::simd::madd(distance2(x, y), range_scale, log2_wd));
     }
 };
 

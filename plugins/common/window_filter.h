@@ -7,7 +7,7 @@
 //         struct Centre { ... };                  // what the weight needs of x
 //         Centre centre(size_t x) const;         // 8 centres at plane index x
 //         vfloat weight(const Centre& c, size_t y, const LabVec& lab_y,
-//                       const SpatialTerm& s) const;
+//                       const vfloat& log2_wd) const;  // log2 of wD(x-y)
 //     };
 //
 // and the driver accumulates sum(w * Lab(y)) / sum(w). Eight horizontally
@@ -52,6 +52,13 @@ private:
     int pad_ = 0;
 };
 
+/// Raw pointers to three planes. Kernels and drivers hold their planes
+/// this way, by value: OIIO's unaligned stores may alias anything, so a
+/// pointer read through a reference would be reloaded after every store.
+struct Planes3View {
+    const float* c[3];
+};
+
 /// Three planes (L*, a*, b* or a 3-vector field) of one image.
 struct Planes3 {
     int width = 0, height = 0;
@@ -64,6 +71,7 @@ struct Planes3 {
     }
     size_t index(int x, int y) const { return size_t(y) * width + x; }
     size_t size() const { return size_t(width) * height; }
+    Planes3View view() const { return {{c[0].data(), c[1].data(), c[2].data()}}; }
 };
 
 /// Padding that lets a block of kLanes pixels read its whole window.
@@ -86,10 +94,9 @@ struct LabVec {
     vfloat L, a, b;
 };
 
-inline LabVec load_lab(const Planes3& p, size_t i)
+inline LabVec load_lab(const Planes3View& p, size_t i)
 {
-    return {vfloat(p.c[0].data() + i), vfloat(p.c[1].data() + i),
-            vfloat(p.c[2].data() + i)};
+    return {vfloat(p.c[0] + i), vfloat(p.c[1] + i), vfloat(p.c[2] + i)};
 }
 
 /// Squared Euclidean distance, Delta E*ab squared.
@@ -99,47 +106,133 @@ inline vfloat distance2(const LabVec& p, const LabVec& q)
     return OIIO::simd::madd(dL, dL, OIIO::simd::madd(da, da, db * db));
 }
 
-/// The domain kernel wD = exp(-|X-Y|^2 / 2 sigma^2) of one window offset,
-/// also as its exponent, so that a filter can fold it into its own exp.
-struct SpatialTerm {
-    float weight;
-    float exponent;
-};
+/// exp(-d2 / (2 sigma^2)) = exp2(d2 * log2_gaussian_scale(sigma)): log2(e)
+/// is folded into the scale so that the filters call exp2 directly.
+inline double log2_gaussian_scale(double sigma)
+{
+    return -0.5 * M_LOG2E / (sigma * sigma);
+}
 
-/// wD for every offset of a (2r+1)^2 window, computed once per run.
+/// 2^x for the exponents of the weights, x <= 0 (every weight is <= 1).
+/// x = n + f with n = round(x), so f is in [-1/2, 1/2], and 2^f is the
+/// degree-4 polynomial fitted (Remez) to the relative error there:
+/// |p(f) / 2^f - 1| <= 2.7e-6 with float Horner rounding, ten times below
+/// OIIO's fast_exp (232 ulp = 2.8e-5) at 10 instructions instead of 15,
+/// since neither the upper clamp nor the denormal guard is needed here.
+/// Below -125 it returns 2^-125 rather than 0, which no weighted mean can
+/// tell apart from 0 next to the centre's weight 1.
+inline vfloat weight_exp2(const vfloat& x)
+{
+    using namespace OIIO::simd;
+    const vfloat clamped = max(x, vfloat(-125.0f));
+    // Adding 1.5 * 2^23 rounds to an integer and leaves n in the low bits.
+    const vfloat shifter(12582912.0f);
+    const vfloat rounded = clamped + shifter;
+    const vfloat f       = clamped - (rounded - shifter);
+    vfloat p             = madd(f, vfloat(9.570102207e-03f), vfloat(5.591785908e-02f));
+    p                    = madd(f, p, vfloat(2.402474433e-01f));
+    p                    = madd(f, p, vfloat(6.931217909e-01f));
+    p                    = madd(f, p, vfloat(9.999992847e-01f));
+    // 2^n: add n to the exponent field (p is in [0.7, 1.5], n >= -125).
+    return bitcast_to_float(bitcast_to_int(p) + (bitcast_to_int(rounded) << 23));
+}
+
+/// The domain kernel wD = exp(-|X-Y|^2 / 2 sigma^2) of every offset of a
+/// (2r+1)^2 window, computed once per run, as log2(wD): the filters fold it
+/// into the exponent of their own exp2, wD * wL = exp2(log2 wD + log2 wL),
+/// which saves a multiply per tap.
 class SpatialKernel {
 public:
     SpatialKernel(int radius, double sigma) : radius_(radius), side_(2 * radius + 1)
     {
-        terms_.reserve(size_t(side_) * side_);
+        log2_weights_.reserve(size_t(side_) * side_);
         for (int dy = -radius; dy <= radius; ++dy)
-            for (int dx = -radius; dx <= radius; ++dx) {
-                double e = -double(dx * dx + dy * dy) / (2.0 * sigma * sigma);
-                terms_.push_back({float(std::exp(e)), float(e)});
-            }
+            for (int dx = -radius; dx <= radius; ++dx)
+                log2_weights_.push_back(
+                    float(double(dx * dx + dy * dy) * log2_gaussian_scale(sigma)));
     }
     int radius() const { return radius_; }
-    const SpatialTerm& at(int dx, int dy) const
+    float log2_weight(int dx, int dy) const
     {
-        return terms_[size_t(dy + radius_) * side_ + (dx + radius_)];
+        return log2_weights_[size_t(dy + radius_) * side_ + (dx + radius_)];
     }
 
 private:
     int radius_, side_;
-    std::vector<SpatialTerm> terms_;
+    std::vector<float> log2_weights_;
 };
+
+/// Runs `fn(i)` for every i in [0, count) on `nthreads` threads (0 = all),
+/// in chunks of `chunk` indices (0 = OIIO's choice).
+template <class Fn>
+void for_each_index(int count, int nthreads, const Fn& fn, int chunk = 0)
+{
+    OIIO::parallel_for_chunked(
+        0, count, chunk,
+        [&](int64_t i0, int64_t i1) {
+            for (int64_t i = i0; i < i1; ++i)
+                fn(int(i));
+        },
+        OIIO::paropt(nthreads));
+}
 
 /// Runs `row_fn(y)` for every row, on `nthreads` threads (0 = all).
 template <class RowFn>
 void for_each_row(int height, int nthreads, const RowFn& row_fn)
 {
-    OIIO::parallel_for_chunked(
-        0, height, 0,
-        [&](int64_t y0, int64_t y1) {
-            for (int64_t y = y0; y < y1; ++y)
-                row_fn(int(y));
-        },
-        OIIO::paropt(nthreads));
+    for_each_index(height, nthreads, row_fn);
+}
+
+/// sum w and sum w * Lab(y) of kLanes pixels.
+struct WeightedSum {
+    vfloat w = vfloat::Zero(), L = vfloat::Zero(), a = vfloat::Zero(), b = vfloat::Zero();
+
+    void add(const vfloat& weight, const LabVec& lab)
+    {
+        using OIIO::simd::madd;
+        w += weight;
+        L = madd(weight, lab.L, L);
+        a = madd(weight, lab.a, a);
+        b = madd(weight, lab.b, b);
+    }
+};
+
+/// Writes sum w Lab / sum w of `lanes` pixels from plane index c to the
+/// interleaved `out`. Every weight can underflow only when the centre itself
+/// has weight ~0 (possible for the extended and trilateral filters); the
+/// pixel keeps its own value `self` then.
+inline void write_mean(const WeightedSum& sum, const LabVec& self, size_t c, int lanes,
+                       float* out)
+{
+    using namespace OIIO::simd;
+    const vbool usable = sum.w > vfloat::Zero();
+    const vfloat inv   = select(usable, vfloat(1.0f) / sum.w, vfloat::Zero());
+    float L[kLanes], a[kLanes], b[kLanes];
+    select(usable, sum.L * inv, self.L).store(L);
+    select(usable, sum.a * inv, self.a).store(a);
+    select(usable, sum.b * inv, self.b).store(b);
+    for (int i = 0; i < lanes; ++i) {
+        out[3 * (c + i) + 0] = L[i];
+        out[3 * (c + i) + 1] = a[i];
+        out[3 * (c + i) + 2] = b[i];
+    }
+}
+
+/// The lanes of the block at column x0 whose neighbour at column offset dx
+/// lies inside the image (and which are inside the image themselves).
+inline vbool columns_inside(int x0, int dx, int width)
+{
+    using namespace OIIO::simd;
+    const vfloat x  = vfloat::Iota(float(x0));
+    const vfloat nx = x + vfloat(float(dx));
+    const vfloat last(float(width - 1));
+    return (x <= last) & (nx >= vfloat::Zero()) & (nx <= last);
+}
+
+/// Whether the window of the block at x0 reaches outside the image's columns.
+inline bool block_needs_clipping(int x0, int radius, int width)
+{
+    return x0 - radius < 0 || x0 + kLanes - 1 + radius >= width;
 }
 
 namespace detail {
@@ -150,48 +243,28 @@ template <bool Clip, class Kernel>
 inline void filter_block(const Kernel& kernel, const Planes3& src,
                          const SpatialKernel& spatial, int x0, int y, float* out)
 {
-    using namespace OIIO::simd;
-    const int r       = spatial.radius();
-    const int dy_lo   = std::max(-r, -y);
-    const int dy_hi   = std::min(r, src.height - 1 - y);
-    const size_t c    = src.index(x0, y);
-    const auto centre = kernel.centre(c);
-    const vfloat xs   = vfloat::Iota(float(x0));
-    const vfloat last_column(float(src.width - 1));
+    const int r              = spatial.radius();
+    const int dy_lo          = std::max(-r, -y);
+    const int dy_hi          = std::min(r, src.height - 1 - y);
+    const size_t c           = src.index(x0, y);
+    const Kernel k           = kernel; // by value: see Planes3View
+    const Planes3View planes = src.view();
+    const auto centre        = k.centre(c);
 
-    vfloat sum_w(0.0f), sum_L(0.0f), sum_a(0.0f), sum_b(0.0f);
+    WeightedSum sum;
     for (int dy = dy_lo; dy <= dy_hi; ++dy) {
         const size_t row = src.index(x0, y + dy);
         for (int dx = -r; dx <= r; ++dx) {
             const size_t j   = row + dx;
-            const LabVec lab = load_lab(src, j);
-            vfloat w         = kernel.weight(centre, j, lab, spatial.at(dx, dy));
-            if (Clip) {
-                const vfloat nx = xs + vfloat(float(dx));
-                w               = select((nx >= vfloat::Zero()) & (nx <= last_column), w,
-                                         vfloat::Zero());
-            }
-            sum_w += w;
-            sum_L = madd(w, lab.L, sum_L);
-            sum_a = madd(w, lab.a, sum_a);
-            sum_b = madd(w, lab.b, sum_b);
+            const LabVec lab = load_lab(planes, j);
+            vfloat w = k.weight(centre, j, lab, vfloat(spatial.log2_weight(dx, dy)));
+            if (Clip)
+                w = OIIO::simd::select(columns_inside(x0, dx, src.width), w,
+                                       vfloat::Zero());
+            sum.add(w, lab);
         }
     }
-    // Every weight can underflow only when the centre itself has weight
-    // ~0 (possible for the extended and trilateral filters); keep x then.
-    const LabVec self  = load_lab(src, c);
-    const vbool usable = sum_w > vfloat::Zero();
-    const vfloat inv   = select(usable, vfloat(1.0f) / sum_w, vfloat::Zero());
-    float L[kLanes], a[kLanes], b[kLanes];
-    select(usable, sum_L * inv, self.L).store(L);
-    select(usable, sum_a * inv, self.a).store(a);
-    select(usable, sum_b * inv, self.b).store(b);
-    const int lanes = std::min(kLanes, src.width - x0);
-    for (int i = 0; i < lanes; ++i) {
-        out[3 * (c + i) + 0] = L[i];
-        out[3 * (c + i) + 1] = a[i];
-        out[3 * (c + i) + 2] = b[i];
-    }
+    write_mean(sum, load_lab(planes, c), c, std::min(kLanes, src.width - x0), out);
 }
 
 } // namespace detail
@@ -206,18 +279,12 @@ void filter_window(const Kernel& kernel, const Planes3& src, const SpatialKernel
     const int r = spatial.radius();
     for_each_row(src.height, nthreads, [&](int y) {
         for (int x0 = 0; x0 < src.width; x0 += kLanes) {
-            if (x0 - r >= 0 && x0 + kLanes - 1 + r < src.width)
-                detail::filter_block<false>(kernel, src, spatial, x0, y, out);
-            else
+            if (block_needs_clipping(x0, r, src.width))
                 detail::filter_block<true>(kernel, src, spatial, x0, y, out);
+            else
+                detail::filter_block<false>(kernel, src, spatial, x0, y, out);
         }
     });
-}
-
-/// exp(-d2 / (2 sigma^2)) folds to fast_exp(d2 * minus_half_inv_sq(sigma)).
-inline float minus_half_inv_sq(double sigma)
-{
-    return float(-0.5 / (sigma * sigma));
 }
 
 } // namespace gkf

@@ -1,7 +1,7 @@
 // The paper's filter (section 2.3, eq. 1-2): the bilateral filter with the
 // gradient kernel wG added to its range kernel.
 #include "common/plugin_job.h"
-#include "common/window_filter.h"
+#include "common/symmetric_window_filter.h"
 
 namespace {
 
@@ -33,32 +33,34 @@ struct Centre {
     vfloat gx, gy, gz, has_gradient;
 };
 
-/// wD * (wL + wG); wG is masked to zero where either pixel has no gradient.
+/// wD * (wL + wG) = exp2(log2 wD + log2 wL) + exp2(log2 wD + log2 wG), with
+/// wD folded into both exponents; wG is masked to zero where either pixel has
+/// no gradient. Symmetric in x and y.
 struct GradientKernel {
-    const Planes3& lab;
-    const Planes3& gradient;   // unit vectors or zero
-    const Plane& has_gradient; // 1 or 0
-    vfloat range_scale;        // -1 / (2 sigma_l^2)
-    vfloat gradient_scale;     // -1 / (2 sigma_g^2)
+    Planes3View lab;
+    Planes3View gradient;      // unit vectors or zero
+    const float* has_gradient; // 1 or 0
+    vfloat range_scale;        // log2 wL = DeltaE^2 * range_scale
+    vfloat gradient_scale;     // log2 wG = (1 - cos)^2 * gradient_scale
 
     Centre centre(size_t x) const
     {
-        return {load_lab(lab, x), vfloat(gradient.c[0].data() + x),
-                vfloat(gradient.c[1].data() + x), vfloat(gradient.c[2].data() + x),
-                vfloat(has_gradient.data() + x)};
+        return {load_lab(lab, x), vfloat(gradient.c[0] + x), vfloat(gradient.c[1] + x),
+                vfloat(gradient.c[2] + x), vfloat(has_gradient + x)};
     }
     vfloat weight(const Centre& x, size_t y, const LabVec& lab_y,
-                  const SpatialTerm& s) const
+                  const vfloat& log2_wd) const
     {
         using namespace OIIO::simd;
-        const vfloat wL  = OIIO::fast_exp(distance2(x.lab, lab_y) * range_scale);
-        const vfloat cos = madd(x.gx, vfloat(gradient.c[0].data() + y),
-                                madd(x.gy, vfloat(gradient.c[1].data() + y),
-                                     x.gz * vfloat(gradient.c[2].data() + y)));
+        const vfloat wDL =
+            weight_exp2(madd(distance2(x.lab, lab_y), range_scale, log2_wd));
+        const vfloat cos =
+            madd(x.gx, vfloat(gradient.c[0] + y),
+                 madd(x.gy, vfloat(gradient.c[1] + y), x.gz * vfloat(gradient.c[2] + y)));
         const vfloat one_minus_cos = vfloat(1.0f) - cos;
-        const vfloat wG = OIIO::fast_exp(one_minus_cos * one_minus_cos * gradient_scale) *
-                          (x.has_gradient * vfloat(has_gradient.data() + y));
-        return vfloat(s.weight) * (wL + wG);
+        const vfloat wDG =
+            weight_exp2(madd(one_minus_cos * one_minus_cos, gradient_scale, log2_wd));
+        return madd(wDG, x.has_gradient * vfloat(has_gradient + y), wDL);
     }
 };
 
@@ -84,10 +86,12 @@ int run(const gkd_filter_job* job)
             deinterleave(job->gradient, job->width, job->height, pad);
         const Plane has = gradient_presence(gradient, pad);
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
-        const GradientKernel kernel{lab, gradient, has,
-                                    vfloat(minus_half_inv_sq(job->params[kSigmaL])),
-                                    vfloat(minus_half_inv_sq(job->params[kSigmaG]))};
-        filter_window(kernel, lab, spatial, job->out, job->nthreads);
+        auto scale = [job](int param) {
+            return vfloat(float(log2_gaussian_scale(job->params[param])));
+        };
+        const GradientKernel kernel{lab.view(), gradient.view(), has.data(),
+                                    scale(kSigmaL), scale(kSigmaG)};
+        filter_window_symmetric(kernel, lab, spatial, job->out, job->nthreads);
         return 0;
     });
 }

@@ -83,25 +83,26 @@ struct Centre {
     vfloat road;
 };
 
-/// wS * wR^(1-J) * wI^J = exp(ln wS + (1-J) ln wR + J ln wI), two exps.
+/// wS * wR^(1-J) * wI^J = exp2(log2 wS + (1-J) log2 wR + J log2 wI), two
+/// exp2s.
 struct TrilateralKernel {
-    const Planes3& lab;
-    const Plane& road;
-    vfloat range_scale;   // -1 / (2 sigma_r^2)
-    vfloat impulse_scale; // -1 / (2 sigma_i^2)
-    vfloat switch_scale;  // -1 / (2 sigma_j^2)
+    Planes3View lab;
+    const float* road;
+    vfloat range_scale;   // log2 wR = DeltaE^2 * range_scale
+    vfloat impulse_scale; // log2 wI = ROAD(y)^2 * impulse_scale
+    vfloat switch_scale;  // J = 1 - exp2(mean ROAD^2 * switch_scale)
 
-    Centre centre(size_t x) const { return {load_lab(lab, x), vfloat(road.data() + x)}; }
+    Centre centre(size_t x) const { return {load_lab(lab, x), vfloat(road + x)}; }
     vfloat weight(const Centre& x, size_t y, const LabVec& lab_y,
-                  const SpatialTerm& s) const
+                  const vfloat& log2_ws) const
     {
         using namespace OIIO::simd;
-        const vfloat road_y = vfloat(road.data() + y);
-        const vfloat mean   = (x.road + road_y) * vfloat(0.5f);
-        const vfloat J      = vfloat(1.0f) - OIIO::fast_exp(mean * mean * switch_scale);
-        const vfloat log_wR = distance2(x.lab, lab_y) * range_scale;
-        const vfloat log_wI = road_y * road_y * impulse_scale;
-        return OIIO::fast_exp(vfloat(s.exponent) + madd(J, log_wI - log_wR, log_wR));
+        const vfloat road_y  = vfloat(road + y);
+        const vfloat mean    = (x.road + road_y) * vfloat(0.5f);
+        const vfloat J       = vfloat(1.0f) - weight_exp2(mean * mean * switch_scale);
+        const vfloat log2_wR = distance2(x.lab, lab_y) * range_scale;
+        const vfloat log2_wI = road_y * road_y * impulse_scale;
+        return weight_exp2(log2_ws + madd(J, log2_wI - log2_wR, log2_wR));
     }
 };
 
@@ -111,10 +112,11 @@ void trilateral_pass(const Planes3& lab, double sigma_s, const gkd_filter_job& j
     const int pad    = padding_for_radius(radius);
     const Plane road = rank_ordered_differences(lab, pad);
     const SpatialKernel spatial(radius, sigma_s);
-    const TrilateralKernel kernel{lab, road,
-                                  vfloat(minus_half_inv_sq(job.params[kSigmaR])),
-                                  vfloat(minus_half_inv_sq(job.params[kSigmaI])),
-                                  vfloat(minus_half_inv_sq(job.params[kSigmaJ]))};
+    auto scale = [&](int param) {
+        return vfloat(float(log2_gaussian_scale(job.params[param])));
+    };
+    const TrilateralKernel kernel{lab.view(), road.data(), scale(kSigmaR), scale(kSigmaI),
+                                  scale(kSigmaJ)};
     filter_window(kernel, lab, spatial, out, job.nthreads);
 }
 

@@ -1,0 +1,165 @@
+// The window-filter driver for weights that are symmetric, w(x,y) = w(y,x)
+// (bilateral, gradient): each unordered pair {x, y} is weighted once and
+// added to the sums of both pixels, which halves the exps per pixel.
+//
+// Every pixel x pairs with the neighbours y = x + d of the forward half
+// window (d after 0 in row-major order), and the pixels before it reach x
+// through their own forward halves. The sums live in full-image planes;
+// bands of rows run in parallel, and the order in which a sum receives its
+// terms depends only on the image and the radius, never on the thread
+// count, so the result is bitwise the same on any number of threads.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "window_filter.h"
+
+namespace gkf {
+
+/// sum w and sum w * Lab of every pixel, four planes padded like the source.
+class SumPlanes {
+public:
+    /// What the hot loop holds by value (see Planes3View).
+    struct View {
+        float *w, *L, *a, *b;
+
+        /// Adds weight * lab to the sums of the kLanes pixels from index i.
+        void add(size_t i, const vfloat& weight, const LabVec& lab) const
+        {
+            using OIIO::simd::madd;
+            (vfloat(w + i) + weight).store(w + i);
+            madd(weight, lab.L, vfloat(L + i)).store(L + i);
+            madd(weight, lab.a, vfloat(a + i)).store(a + i);
+            madd(weight, lab.b, vfloat(b + i)).store(b + i);
+        }
+        void add(size_t i, const WeightedSum& sum) const
+        {
+            (vfloat(w + i) + sum.w).store(w + i);
+            (vfloat(L + i) + sum.L).store(L + i);
+            (vfloat(a + i) + sum.a).store(a + i);
+            (vfloat(b + i) + sum.b).store(b + i);
+        }
+        WeightedSum at(size_t i) const
+        {
+            return {vfloat(w + i), vfloat(L + i), vfloat(a + i), vfloat(b + i)};
+        }
+    };
+
+    SumPlanes(int width, int height, int pad)
+        : w_(width, height, pad), L_(width, height, pad), a_(width, height, pad),
+          b_(width, height, pad)
+    {
+    }
+    View view() { return {w_.data(), L_.data(), a_.data(), b_.data()}; }
+
+private:
+    Plane w_, L_, a_, b_;
+};
+
+/// One offset d of the forward half window.
+struct HalfWindowTap {
+    int dx, dy;
+    ptrdiff_t offset; // d as a plane index difference
+    float log2_wd;
+};
+
+/// The offsets after 0 in row-major order (dy > 0, or dy = 0 and dx > 0),
+/// listed column by column: consecutive taps then add into different rows
+/// of the sums, so a tap's read-modify-write of 8 sums never overlaps the
+/// previous tap's store, which may still sit in the store buffer (a partial
+/// overlap would stall the load until the store retires).
+inline std::vector<HalfWindowTap> forward_half_window(const SpatialKernel& spatial,
+                                                      int width)
+{
+    const int r = spatial.radius();
+    std::vector<HalfWindowTap> taps;
+    for (int dx = -r; dx <= r; ++dx)
+        for (int dy = dx > 0 ? 0 : 1; dy <= r; ++dy)
+            taps.push_back(
+                {dx, dy, ptrdiff_t(dy) * width + dx, spatial.log2_weight(dx, dy)});
+    return taps;
+}
+
+namespace detail {
+
+/// Weighs the kLanes pixels from (x0, y) against their forward half windows
+/// and adds each pair to both pixels' sums.
+template <bool Clip, class Kernel>
+inline void accumulate_block(const Kernel& kernel, const Planes3& src,
+                             const SpatialKernel& spatial,
+                             const std::vector<HalfWindowTap>& taps, int x0, int y,
+                             const SumPlanes::View sums)
+{
+    using OIIO::simd::select;
+    const size_t c           = src.index(x0, y);
+    const Kernel k           = kernel; // by value: see Planes3View
+    const Planes3View planes = src.view();
+    const auto centre        = k.centre(c);
+    const LabVec self        = load_lab(planes, c);
+    const int last_row       = src.height - 1 - y;
+
+    WeightedSum own; // the x side of every pair, kept in registers
+    vfloat w = k.weight(centre, c, self, vfloat(spatial.log2_weight(0, 0)));
+    if (Clip) w = select(columns_inside(x0, 0, src.width), w, vfloat::Zero());
+    own.add(w, self);
+    for (const HalfWindowTap& tap : taps) {
+        if (tap.dy > last_row) continue;
+        const size_t j   = c + tap.offset;
+        const LabVec lab = load_lab(planes, j);
+        w                = k.weight(centre, j, lab, vfloat(tap.log2_wd));
+        if (Clip) w = select(columns_inside(x0, tap.dx, src.width), w, vfloat::Zero());
+        own.add(w, lab);
+        sums.add(j, w, self);
+    }
+    sums.add(c, own);
+}
+
+} // namespace detail
+
+/// The same result as filter_window(kernel, ...), for a symmetric kernel,
+/// with half the weight evaluations.
+template <class Kernel>
+void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
+                             const SpatialKernel& spatial, float* out, int nthreads)
+{
+    const int r                           = spatial.radius();
+    const std::vector<HalfWindowTap> taps = forward_half_window(spatial, src.width);
+    SumPlanes storage(src.width, src.height, padding_for_radius(r));
+    const SumPlanes::View sums = storage.view();
+
+    // A band adds into its own rows, the r rows below them, and (with zero
+    // weights from masked lanes at the right edge) the first columns of one
+    // row more. With bands of r + 1 rows, bands two apart never touch the
+    // same sum, so the even bands run in parallel, then the odd ones.
+    const int band_rows = r + 1;
+    const int bands     = (src.height + band_rows - 1) / band_rows;
+    for (int parity = 0; parity < 2; ++parity) {
+        const int count = (bands - parity + 1) / 2;
+        for_each_index(
+            count, nthreads,
+            [&](int k) {
+                const int y0 = (2 * k + parity) * band_rows;
+                const int y1 = std::min(src.height, y0 + band_rows);
+                for (int y = y0; y < y1; ++y)
+                    for (int x0 = 0; x0 < src.width; x0 += kLanes) {
+                        if (block_needs_clipping(x0, r, src.width))
+                            detail::accumulate_block<true>(kernel, src, spatial, taps, x0,
+                                                           y, sums);
+                        else
+                            detail::accumulate_block<false>(kernel, src, spatial, taps,
+                                                            x0, y, sums);
+                    }
+            },
+            1);
+    }
+    for_each_row(src.height, nthreads, [&](int y) {
+        for (int x0 = 0; x0 < src.width; x0 += kLanes) {
+            const size_t c = src.index(x0, y);
+            write_mean(sums.at(c), load_lab(src.view(), c), c,
+                       std::min(kLanes, src.width - x0), out);
+        }
+    });
+}
+
+} // namespace gkf
