@@ -1,0 +1,732 @@
+#!/usr/bin/env python3
+"""Reproduce the paper's Table 1 and Figs. 1-7 on gkrender's Cloud and Smoke.
+
+Run through scripts/reproduce-paper, which sets up the venv. Every number in
+the results.md it writes comes from this run (or from the cached references,
+whose render time gkrender stored in their metadata).
+"""
+
+import argparse
+import itertools
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+# The paper's section 3 parameters (13x13 window, radius 6).
+FILTERS = ["bilateral", "extbilateral", "trilateral", "gradient"]
+PAPER_PARAMS = {
+    "bilateral": {"sigma_d": 2, "sigma_l": 20},
+    "extbilateral": {"sigma_d": 3, "sigma_l": 10},
+    "trilateral": {"sigma_s": 2, "sigma_s2": 2.236, "sigma_i": 40, "sigma_j": 50},
+    "gradient": {"sigma_d": 2, "sigma_l": 10, "sigma_g": 3},
+}
+LABEL = {
+    "PT": "PT",
+    "bilateral": "Bilateral",
+    "extbilateral": "Ext-bilateral",
+    "trilateral": "Trilateral",
+    "gradient": "Proposed",
+    "bilateral_tuned": "Bilateral (tuned)",
+    "gradient_tuned": "Proposed (tuned)",
+    "oidn": "OIDN (beauty)",
+    "oidn_aux": "OIDN (albedo+normal)",
+}
+# Table 1 of the paper: (RMS, runtime s) per scene, spp, method.
+PAPER_TABLE = {
+    "cloud": {
+        16: {"PT": (8.62, None), "bilateral": (2.09, 65), "extbilateral": (1.78, 73), "trilateral": (1.56, 438), "gradient": (1.67, 76)},
+        36: {"PT": (5.79, None), "bilateral": (1.86, 62), "extbilateral": (1.54, 72), "trilateral": (1.21, 443), "gradient": (1.34, 75)},
+        64: {"PT": (4.33, None), "bilateral": (1.66, 63), "extbilateral": (1.33, 72), "trilateral": (1.08, 444), "gradient": (1.21, 75)},
+    },
+    "smoke": {
+        16: {"PT": (8.15, None), "bilateral": (2.23, 64), "extbilateral": (2.14, 76), "trilateral": (2.12, 477), "gradient": (2.06, 78)},
+        36: {"PT": (5.57, None), "bilateral": (1.859, 62), "extbilateral": (1.82, 75), "trilateral": (1.82, 479), "gradient": (1.67, 78)},
+        64: {"PT": (4.23, None), "bilateral": (1.74, 62), "extbilateral": (1.66, 76), "trilateral": (1.62, 487), "gradient": (1.47, 79)},
+    },
+}
+REF_SEED = 7919          # the references' seed
+PT_SEED_BASE = 1000      # test image seed = 1000 + spp: independent of the reference's
+
+
+def log(*a):
+    print("[reproduce-paper %s]" % time.strftime("%H:%M:%S"), *a, file=sys.stderr, flush=True)
+
+
+class Tools:
+    def __init__(self, root, threads):
+        self.render = str(root / "build/bin/gkrender")
+        self.denoise = str(root / "build/bin/gkdenoise")
+        self.threads = threads
+
+    def run(self, cmd):
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0:
+            sys.exit("command failed (%d): %s\n%s%s" % (p.returncode, " ".join(cmd), p.stdout, p.stderr))
+        return p.stdout + p.stderr
+
+    def rms(self, a, b):
+        return parse_rms(self.run([self.denoise, "-q", str(a), str(b), "--rmslab"]))[0]
+
+
+def parse_rms(text):
+    v = [float(m) for m in re.findall(r"RMS Lab error \(eq\. 3\) of .* vs .*: ([-+0-9.eE]+|nan|inf)", text)]
+    if not v:
+        sys.exit("no RMS in gkdenoise output:\n" + text)
+    return v
+
+
+def modifiers(params):
+    return ":".join("%s=%g" % kv for kv in params.items())
+
+
+def exr_read(path, names):
+    import OpenEXR
+    with OpenEXR.File(str(path), separate_channels=True) as f:
+        ch = f.channels()
+        return np.stack([np.asarray(ch[n].pixels, dtype=np.float32) for n in names], axis=-1)
+
+
+def exr_header(path):
+    import OpenEXR
+    with OpenEXR.File(str(path), header_only=True) as f:
+        return dict(f.header())
+
+
+def exr_write_rgb(path, rgb):
+    import OpenEXR
+    rgb = np.ascontiguousarray(rgb, dtype=np.float32)
+    channels = {"R": rgb[..., 0].copy(), "G": rgb[..., 1].copy(), "B": rgb[..., 2].copy(),
+                "A": np.ones(rgb.shape[:2], np.float32)}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    tmp = str(path) + ".tmp.exr"
+    with OpenEXR.File(header, channels) as f:
+        f.write(tmp)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------- renders
+
+def render(tools, scene, res, spp, seed, out):
+    if out.exists():
+        return float(exr_header(out).get("gkrender:render_time", float("nan"))), True
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log("rendering %s %s %d spp seed %d -> %s" % (scene, res, spp, seed, out))
+    t0 = time.perf_counter()
+    tools.run([tools.render, "-q", "--scene", scene, "--res", res, "--spp", str(spp), "--seed", str(seed),
+               "--threads", str(tools.threads), "-o", str(out)])
+    wall = time.perf_counter() - t0
+    t = float(exr_header(out).get("gkrender:render_time", wall))
+    log("  %.1f s" % t)
+    return t, False
+
+
+# ---------------------------------------------------------------- filters
+
+def run_filter(tools, pt, ref, filt, params, out, reps):
+    """Denoise once per rep (writing out), return (RMS, min --denoise time)."""
+    times, rms = [], None
+    for _ in range(reps):
+        cmd = [tools.denoise, "--runstats", "--threads", str(tools.threads), str(pt),
+               "--denoise:filter=%s:radius=6:%s" % (filt, modifiers(params)), "-o", str(out),
+               str(ref), "--rmslab"]
+        txt = tools.run(cmd)
+        m = re.search(r"--denoise took ([0-9.]+)s", txt)
+        if not m:
+            sys.exit("no --denoise time in:\n" + txt)
+        times.append(float(m.group(1)))
+        rms = parse_rms(txt)[0]
+    return rms, min(times)
+
+
+def sweep(tools, pt, ref, filt, grid):
+    """RMS of every parameter set in grid, in one gkdenoise process per chunk."""
+    results = []
+    chunk = 24
+    for i in range(0, len(grid), chunk):
+        part = grid[i:i + chunk]
+        cmd = [tools.denoise, "-q", "--threads", str(tools.threads)]
+        for p in part:
+            cmd += [str(pt), "--denoise:filter=%s:radius=6:%s" % (filt, modifiers(p)), str(ref), "--rmslab"]
+        v = parse_rms(tools.run(cmd))
+        if len(v) != len(part):
+            sys.exit("sweep: expected %d RMS values, got %d" % (len(part), len(v)))
+        results += list(zip(part, v))
+    return results
+
+
+# ---------------------------------------------------------------- OIDN
+
+def oidn_features(pt_path, medium_albedo, sky):
+    """Albedo and normal for a volume, from gkrender's AOVs (see results.md)."""
+    mask = exr_read(pt_path, ["mask.Y"])
+    grad = exr_read(pt_path, ["gradient.X", "gradient.Y", "gradient.Z"])
+    albedo = mask * np.asarray(medium_albedo, np.float32) + (1.0 - mask) * np.asarray(sky, np.float32)
+    normal = -grad * mask   # outward normal of the density iso-surface, fading to 0 off the medium
+    return np.ascontiguousarray(albedo, np.float32), np.ascontiguousarray(normal, np.float32)
+
+
+def run_oidn(pt_path, out_path, reps, albedo=None, normal=None):
+    import pyoidn
+    color = np.ascontiguousarray(exr_read(pt_path, ["R", "G", "B"]))
+    kw = dict(hdr=True, quality="high")
+    if albedo is not None:
+        kw["clean_aux"] = True   # the AOVs are deterministic (docs/aovs.md), not noisy
+    pyoidn.denoise(color, albedo, normal, **kw)   # warm-up: loads the weights, builds the filter
+    times, out = [], None
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        out = pyoidn.denoise(color, albedo, normal, **kw)
+        times.append(time.perf_counter() - t0)
+    exr_write_rgb(out_path, np.asarray(out))
+    return min(times)
+
+
+# ---------------------------------------------------------------- pictures
+
+def to_png(tools, exr, png):
+    """Beauty through the OCIO display transform (sRGB display, Standard view)."""
+    tools.run([tools.denoise, "-q", str(exr), "--ch", "R,G,B", "--colorconvert", "lin_rec709", "sRGB",
+               "-d", "uint8", "-o", str(png)])
+
+
+def pick_crops(ref_path, size):
+    """A smooth region and a fluctuating contour, chosen from the gradient AOV:
+    the window inside the medium whose gradients vary least, and the window on
+    the medium's edge whose gradients vary most."""
+    mask = exr_read(ref_path, ["mask.Y"])[..., 0]
+    g = exr_read(ref_path, ["gradient.X", "gradient.Y", "gradient.Z"])
+    h, w = mask.shape
+    # angular variation: 1 - cos between a pixel's gradient and its right/down neighbours
+    dx = 1 - np.sum(g[:, 1:] * g[:, :-1], axis=-1)
+    dy = 1 - np.sum(g[1:] * g[:-1], axis=-1)
+    var = np.zeros((h, w), np.float32)
+    var[:, 1:] += dx
+    var[1:] += dy
+    step = max(1, size // 4)
+    best_smooth, best_contour = None, None
+    for y in range(0, h - size + 1, step):
+        for x in range(0, w - size + 1, step):
+            m = mask[y:y + size, x:x + size]
+            v = float(var[y:y + size, x:x + size].mean())
+            if m.min() > 0.99 and (best_smooth is None or v < best_smooth[0]):
+                best_smooth = (v, x, y)
+            frac = float((m > 0.5).mean())
+            if 0.3 < frac < 0.8 and (best_contour is None or v > best_contour[0]):
+                best_contour = (v, x, y)
+    if best_smooth is None:
+        best_smooth = (0, (w - size) // 2, (h - size) // 2)
+    if best_contour is None:
+        best_contour = (0, 0, 0)
+    return (best_smooth[1], best_smooth[2]), (best_contour[1], best_contour[2])
+
+
+def panel(pngs, titles, crops, size, out, heading):
+    from PIL import Image, ImageDraw
+    imgs = [Image.open(p).convert("RGB") for p in pngs]
+    w, h = imgs[0].size
+    zoom = max(1, int(round((w / 2) / size)))
+    cz = size * zoom
+    cols = 4
+    rows = (len(imgs) + cols - 1) // cols
+    tile_w, tile_h = max(w, 2 * cz), 18 + h + cz
+    sheet = Image.new("RGB", (cols * tile_w, 24 + rows * tile_h), (255, 255, 255))
+    d = ImageDraw.Draw(sheet)
+    d.text((6, 5), heading, fill=(0, 0, 0))
+    colours = [(40, 200, 40), (240, 60, 200)]
+    for i, (im, title) in enumerate(zip(imgs, titles)):
+        ox, oy = (i % cols) * tile_w, 24 + (i // cols) * tile_h
+        d.text((ox + 4, oy + 3), title, fill=(0, 0, 0))
+        full = im.copy()
+        fd = ImageDraw.Draw(full)
+        for (cx, cy), col in zip(crops, colours):
+            fd.rectangle([cx, cy, cx + size - 1, cy + size - 1], outline=col, width=max(1, w // 200))
+        sheet.paste(full, (ox + (tile_w - w) // 2, oy + 18))
+        for k, ((cx, cy), col) in enumerate(zip(crops, colours)):
+            c = im.crop((cx, cy, cx + size, cy + size)).resize((cz, cz), Image.NEAREST)
+            px, py = ox + (tile_w - 2 * cz) // 2 + k * cz, oy + 18 + h
+            sheet.paste(c, (px, py))
+            d.rectangle([px, py, px + cz - 1, py + cz - 1], outline=col, width=2)
+    sheet.save(out)
+
+
+def gradient_png(ref_path, out):
+    """Fig. 1: the gradient AOV as colour, RGB = (G + 1) / 2 (data, not colour-managed)."""
+    from PIL import Image
+    mask = exr_read(ref_path, ["mask.Y"])
+    g = exr_read(ref_path, ["gradient.X", "gradient.Y", "gradient.Z"])
+    rgb = np.where(mask > 0, (g + 1) * 0.5, 1.0)
+    Image.fromarray(np.clip(rgb * 255 + 0.5, 0, 255).astype(np.uint8)).save(out)
+
+
+def plot_rms(res, spps, scenes, methods, out, show_paper):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes), 4.5), squeeze=False)
+    for ax, scene in zip(axes[0], scenes):
+        for m in methods:
+            ys = [res[scene][s].get(m, {}).get("rms") for s in spps]
+            if all(y is not None for y in ys):
+                ax.plot(spps, ys, marker="o", label=LABEL[m])
+        if show_paper:
+            for m in ["PT"] + FILTERS:
+                ax.plot([16, 36, 64], [PAPER_TABLE[scene][s][m][0] for s in (16, 36, 64)],
+                        ls=":", color="grey", lw=1)
+            ax.plot([], [], ls=":", color="grey", lw=1, label="paper's Table 1 (its own scenes)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks(spps)
+        ax.set_xticklabels([str(s) for s in spps])
+        ax.set_xlabel("samples per pixel")
+        ax.set_ylabel("RMS, eq. 3 (CIE Lab)")
+        ax.set_title(scene.capitalize())
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][-1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------- main
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--root", type=Path, required=True)
+    ap.add_argument("--quick", action="store_true",
+                    help="tiny run (64x64, references 256 spp, 4/8/16 spp) into out/paper-quick/")
+    ap.add_argument("--res", default="400x400")
+    ap.add_argument("--ref-spp", type=int, default=2000)
+    ap.add_argument("--spp", default="16,36,64")
+    ap.add_argument("--scenes", default="cloud,smoke")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--reps", type=int, default=3, help="timing repetitions (the minimum is reported)")
+    ap.add_argument("--no-oidn", action="store_true")
+    ap.add_argument("--no-sweep", action="store_true")
+    ap.add_argument("--no-check", action="store_true", help="skip the small ctest-sized run")
+    ap.add_argument("--docs", type=Path, help="where results.md and results/ go (default docs/)")
+    ap.add_argument("--cache", type=Path, help="reference cache (default out/paper-cache/)")
+    args = ap.parse_args()
+    root = args.root.resolve()
+    t_start = time.perf_counter()
+    if args.quick:
+        args.res, args.ref_spp, args.spp = "64x64", 256, "4,8,16"
+        args.reps = 1
+        args.docs = args.docs or root / "out/paper-quick/docs"
+    docs = (args.docs or root / "docs").resolve()
+    cache = (args.cache or root / "out/paper-cache").resolve()
+    work = root / ("out/paper-quick/work" if args.quick else "out/paper-work")
+    pics = docs / "results"
+    for d in (cache, work, pics):
+        d.mkdir(parents=True, exist_ok=True)
+    spps = [int(s) for s in args.spp.split(",")]
+    scenes = args.scenes.split(",")
+    tools = Tools(root, args.threads)
+    w, h = (int(v) for v in args.res.lower().split("x"))
+    crop = max(16, w // 5)
+    res = {s: {p: {} for p in spps} for s in scenes}
+    info = {"refs": {}, "pt_render": {}}
+    timings = {}
+
+    # 1. references (cached) and test images
+    t0 = time.perf_counter()
+    for scene in scenes:
+        ref = cache / ("ref_%s_%s_%dspp_seed%d.exr" % (scene, args.res, args.ref_spp, REF_SEED))
+        t, cached = render(tools, scene, args.res, args.ref_spp, REF_SEED, ref)
+        info["refs"][scene] = {"path": ref, "time": t, "cached": cached}
+        for spp in spps:
+            pt = cache / ("pt_%s_%s_%dspp_seed%d.exr" % (scene, args.res, spp, PT_SEED_BASE + spp))
+            t, _ = render(tools, scene, args.res, spp, PT_SEED_BASE + spp, pt)
+            info["pt_render"][(scene, spp)] = t
+            res[scene][spp]["PT"] = {"rms": tools.rms(pt, ref), "time": None, "path": pt}
+    timings["renders (this run, cached ones excluded)"] = time.perf_counter() - t0
+
+    # 2. the four filters with the paper's parameters
+    t0 = time.perf_counter()
+    for scene in scenes:
+        ref = info["refs"][scene]["path"]
+        for spp in spps:
+            pt = res[scene][spp]["PT"]["path"]
+            for f in FILTERS:
+                out = work / ("%s_%d_%s.exr" % (scene, spp, f))
+                r, t = run_filter(tools, pt, ref, f, PAPER_PARAMS[f], out, args.reps)
+                res[scene][spp][f] = {"rms": r, "time": t, "path": out, "params": PAPER_PARAMS[f]}
+                log("%s %3d spp %-12s RMS %.3f  %.3f s" % (scene, spp, f, r, t))
+    timings["four filters, paper parameters"] = time.perf_counter() - t0
+
+    # 3. OIDN
+    if not args.no_oidn:
+        t0 = time.perf_counter()
+        for scene in scenes:
+            sj = json.loads((root / "testdata" / (scene + ".json")).read_text())
+            medium_albedo = sj["medium"]["albedo"]
+            sky = [l["radiance"] for l in sj["lights"] if l["type"] == "environment"][0]
+            info.setdefault("oidn_albedo", {})[scene] = (medium_albedo, sky)
+            ref = info["refs"][scene]["path"]
+            for spp in spps:
+                pt = res[scene][spp]["PT"]["path"]
+                out = work / ("%s_%d_oidn.exr" % (scene, spp))
+                t = run_oidn(pt, out, args.reps)
+                res[scene][spp]["oidn"] = {"rms": tools.rms(out, ref), "time": t, "path": out}
+                albedo, normal = oidn_features(pt, medium_albedo, sky)
+                out = work / ("%s_%d_oidn_aux.exr" % (scene, spp))
+                t = run_oidn(pt, out, args.reps, albedo, normal)
+                res[scene][spp]["oidn_aux"] = {"rms": tools.rms(out, ref), "time": t, "path": out}
+                log("%s %3d spp OIDN RMS %.3f, with albedo+normal %.3f" %
+                    (scene, spp, res[scene][spp]["oidn"]["rms"], res[scene][spp]["oidn_aux"]["rms"]))
+        timings["OIDN"] = time.perf_counter() - t0
+
+    # 4. sweep
+    sweeps = {}
+    if not args.no_sweep:
+        t0 = time.perf_counter()
+        grids = {
+            "gradient": [dict(sigma_d=d, sigma_l=l, sigma_g=g) for d, l, g in
+                         itertools.product([1, 2, 3], [5, 10, 20, 40], [0.05, 0.1, 0.2, 0.5, 1, 3])],
+            "bilateral": [dict(sigma_d=d, sigma_l=l) for d, l in
+                          itertools.product([1, 2, 3], [5, 10, 20, 40, 80])],
+        }
+        for scene in scenes:
+            ref = info["refs"][scene]["path"]
+            for spp in spps:
+                pt = res[scene][spp]["PT"]["path"]
+                for f, grid in grids.items():
+                    s = sweep(tools, pt, ref, f, grid)
+                    sweeps[(scene, spp, f)] = s
+                    best = min(s, key=lambda pv: pv[1])[0]
+                    out = work / ("%s_%d_%s_tuned.exr" % (scene, spp, f))
+                    r, t = run_filter(tools, pt, ref, f, best, out, args.reps)
+                    res[scene][spp][f + "_tuned"] = {"rms": r, "time": t, "path": out, "params": best}
+                    log("%s %3d spp %s tuned %s RMS %.3f" % (scene, spp, f, modifiers(best), r))
+        timings["parameter sweep"] = time.perf_counter() - t0
+
+    # 5. the ctest-sized check, for the record
+    check = None
+    if not args.no_check:
+        t0 = time.perf_counter()
+        cw = work / "check"
+        tools.run(["bash", str(root / "tests/paper/paper_check.sh"), "render", tools.render, tools.denoise, str(cw)])
+        check = [l.split() for l in (cw / "rms.txt").read_text().splitlines() if l.strip()]
+        timings["ctest-sized check"] = time.perf_counter() - t0
+
+    # 6. pictures
+    t0 = time.perf_counter()
+    methods_shown = ["PT"] + FILTERS + [m for m in ("oidn", "oidn_aux") if m in res[scenes[0]][spps[0]]]
+    figs = {}
+    for scene in scenes:
+        ref = info["refs"][scene]["path"]
+        ref_png = work / ("%s_ref.png" % scene)
+        to_png(tools, ref, ref_png)
+        gradient_png(ref, pics / ("fig1_gradient_%s.png" % scene))
+        crops = pick_crops(ref, crop)
+        info.setdefault("crops", {})[scene] = crops
+        for spp in spps:
+            pngs, titles = [ref_png], ["Reference (%d spp)" % args.ref_spp]
+            for m in methods_shown:
+                p = work / ("%s_%d_%s.png" % (scene, spp, m))
+                to_png(tools, res[scene][spp][m]["path"], p)
+                pngs.append(p)
+                titles.append("%s%s  RMS %.2f" % (LABEL[m], " (%d spp)" % spp if m == "PT" else "",
+                                                  res[scene][spp][m]["rms"]))
+            name = "panel_%s_%dspp.png" % (scene, spp)
+            panel(pngs, titles, crops, crop, pics / name,
+                  "%s, %d spp, %s: green = smooth region, magenta = fluctuating contour (zoomed below each image)"
+                  % (scene.capitalize(), spp, args.res))
+            figs[(scene, spp)] = name
+    plot_methods = ["PT"] + FILTERS + ["gradient_tuned", "bilateral_tuned", "oidn", "oidn_aux"]
+    plot_rms(res, spps, scenes, plot_methods, pics / "rms_vs_spp.png", show_paper=(spps == [16, 36, 64]))
+    timings["pictures"] = time.perf_counter() - t0
+    timings["total (this run)"] = time.perf_counter() - t_start
+
+    write_results(docs / "results.md", args, res, info, sweeps, check, figs, timings, scenes, spps)
+    log("wrote %s" % (docs / "results.md"))
+
+
+# ---------------------------------------------------------------- results.md
+
+def fmt(v, nd=2):
+    return "–" if v is None else ("%.*f" % (nd, v))
+
+
+def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, spps):
+    L = []
+    a = L.append
+    paper_spps = all(s in (16, 36, 64) for s in spps)
+    has = lambda m: m in res[scenes[0]][spps[0]]
+    a("# Reproducing the paper's Table 1 and Figs. 1–7 on our Cloud and Smoke")
+    a("")
+    a("Written by `scripts/reproduce-paper`%s on %s; do not edit by hand: rerun it." %
+      (" --quick" if args.quick else "", time.strftime("%Y-%m-%d")))
+    a("")
+    a("## Setup")
+    a("")
+    a("- Scenes: gkrender's built-in %s at %s (`testdata/*.json`)." % (" and ".join(s.capitalize() for s in scenes), args.res))
+    a("- References: %d spp, seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
+      " `gkrender:render_time`, %d threads, `nice -n 19` on a shared 2-core machine):" % (args.ref_spp, REF_SEED, args.threads))
+    for s in scenes:
+        r = info["refs"][s]
+        a("  %s %.0f s (%.1f min)%s." % (s.capitalize(), r["time"], r["time"] / 60,
+                                          ", from the cache this run" if r["cached"] else ""))
+    a("- Test images: %s spp, seed 1000 + spp (independent of the reference's)." % "/".join(map(str, spps)))
+    a("- Filters: `gkdenoise --denoise:filter=NAME` with the paper's §3 parameters, radius 6 (13×13), CIE Lab,"
+      " indirect layer only, mask rule (mask 0 → bilateral σD = 2 σL = 20, mask 1 → the filter, blended in linear"
+      " light); beauty = direct + filtered indirect:")
+    for f in FILTERS:
+        a("  %s `%s`;" % (LABEL[f], modifiers(PAPER_PARAMS[f])))
+    a("  trilateral's σr is not given in §3; gkdenoise uses the bilateral's 20.")
+    a("- RMS: eq. 3, `gkdenoise OUT.exr REF.exr --rmslab` on the beauty RGB.")
+    a("- Runtime: the `--denoise` step as `gkdenoise --runstats` reports it (includes the mask-0 bilateral"
+      " fallback, excludes reading and writing), %d threads, the minimum of %d runs. OIDN: `pyoidn.denoise`"
+      " wall time after a warm-up call (CPU device, all cores), minimum of %d runs. The machine was shared with"
+      " other engineers' builds and benchmarks, so absolute times are noisy; ratios less so." %
+      (args.threads, args.reps, args.reps))
+    a("")
+
+    # Table 1
+    a("## Table 1: RMS and runtime")
+    a("")
+    a("Ours on our scenes; *paper* = the paper's Table 1 on its own Cloud and Smoke (other scenes, renderer and"
+      " machine: a 2 GHz Pentium E2180, single-threaded C++), shown for the pattern, not for equality.")
+    a("")
+    hdr = "| SPP | Method |"
+    sep = "| --- | --- |"
+    for s in scenes:
+        hdr += " %s RMS | paper | %s runtime (s) | paper |" % (s.capitalize(), s.capitalize())
+        sep += " ---: | ---: | ---: | ---: |"
+    a(hdr)
+    a(sep)
+    rows = ["PT"] + FILTERS + [m for m in ("bilateral_tuned", "gradient_tuned", "oidn", "oidn_aux") if has(m)]
+    for spp in spps:
+        for m in rows:
+            line = "| %s | %s |" % ("spp=%d" % spp if m == "PT" else "", LABEL[m])
+            for s in scenes:
+                e = res[s][spp][m]
+                p = PAPER_TABLE.get(s, {}).get(spp, {}).get(m, (None, None))
+                line += " %s | %s | %s | %s |" % (fmt(e["rms"]), fmt(p[0]), fmt(e["time"], 3), fmt(p[1], 0))
+            a(line)
+    a("")
+    if has("gradient_tuned"):
+        a("Tuned rows: the best setting of the sweep below for that scene and spp (chosen against the same"
+          " reference, so an upper bound on what tuning can give):")
+        a("")
+        a("| Scene | SPP | Bilateral (tuned) | Proposed (tuned) |")
+        a("| --- | ---: | --- | --- |")
+        for s in scenes:
+            for spp in spps:
+                a("| %s | %d | `%s` | `%s` |" % (s.capitalize(), spp, modifiers(res[s][spp]["bilateral_tuned"]["params"]),
+                                                 modifiers(res[s][spp]["gradient_tuned"]["params"])))
+        a("")
+
+    # ratios
+    a("## The ratios that carry the claim")
+    a("")
+    a("| Scene | SPP | Proposed/Bilateral RMS | paper | Proposed/Ext-bilateral RMS | paper |"
+      " Trilateral/Proposed runtime | paper | Proposed/Ext-bilateral runtime | paper |")
+    a("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    ratio = {}
+    for s in scenes:
+        for spp in spps:
+            e = res[s][spp]
+            q = (e["gradient"]["rms"] / e["bilateral"]["rms"], e["gradient"]["rms"] / e["extbilateral"]["rms"],
+                 e["trilateral"]["time"] / e["gradient"]["time"], e["gradient"]["time"] / e["extbilateral"]["time"])
+            ratio[(s, spp)] = q
+            p = PAPER_TABLE.get(s, {}).get(spp)
+            pq = (p["gradient"][0] / p["bilateral"][0], p["gradient"][0] / p["extbilateral"][0],
+                  p["trilateral"][1] / p["gradient"][1], p["gradient"][1] / p["extbilateral"][1]) if p else (None,) * 4
+            a("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                s.capitalize(), spp, fmt(q[0], 3), fmt(pq[0], 3), fmt(q[1], 3), fmt(pq[1], 3),
+                fmt(q[2], 2), fmt(pq[2], 2), fmt(q[3], 2), fmt(pq[3], 2)))
+    a("")
+
+    # claims
+    a("## Which of the paper's claims hold on our scenes")
+    a("")
+    cells = [(s, spp) for s in scenes for spp in spps]
+
+    def verdict(pred):
+        ok = [c for c in cells if pred(*c)]
+        if len(ok) == len(cells):
+            return "**holds** in all %d cases" % len(cells)
+        if not ok:
+            return "**does not hold** in any of the %d cases" % len(cells)
+        bad = [c for c in cells if c not in ok]
+        return "**holds in %d of %d** cases (not for %s)" % (len(ok), len(cells),
+                                                             ", ".join("%s %d spp" % (s.capitalize(), p) for s, p in bad))
+    R = lambda s, p, m: res[s][p][m]["rms"]
+    T = lambda s, p, m: res[s][p][m]["time"]
+    a("1. *Every filter lowers the RMS of the path-traced image*: " +
+      verdict(lambda s, p: all(R(s, p, f) < R(s, p, "PT") for f in FILTERS)) + ".")
+    a("2. *The proposed filter removes more noise than the bilateral filter* (lower RMS, paper: all 6 cases): " +
+      verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "bilateral")) + ".")
+    a("3. *... and than the extended bilateral filter* (paper: all 6 cases): " +
+      verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "extbilateral")) + ".")
+    a("4. *The proposed filter is mostly better than the trilateral filter, a little worse in some cases* (paper:"
+      " better on Smoke, worse on Cloud): proposed < trilateral " +
+      verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "trilateral")) + ".")
+    a("5. *Its runtime is less than one-sixth of the trilateral's* (paper: 5.8–6.2×): " +
+      verdict(lambda s, p: T(s, p, "trilateral") > 6 * T(s, p, "gradient")) + "; measured ratio %.2f–%.2f×." %
+      (min(ratio[c][2] for c in cells), max(ratio[c][2] for c in cells)))
+    a("6. *... and only a little worse than the extended bilateral's* (paper: 1.03–1.06×, here taken as ≤ 1.25×): " +
+      verdict(lambda s, p: T(s, p, "gradient") <= 1.25 * T(s, p, "extbilateral")) + "; measured ratio %.2f–%.2f×." %
+      (min(ratio[c][3] for c in cells), max(ratio[c][3] for c in cells)))
+    a("7. *The order Bilateral > Ext-bilateral > Trilateral in RMS* (paper: all 6 cases, ties on Smoke): "
+      "bilateral > ext-bilateral " + verdict(lambda s, p: R(s, p, "bilateral") > R(s, p, "extbilateral")) +
+      "; ext-bilateral > trilateral " + verdict(lambda s, p: R(s, p, "extbilateral") > R(s, p, "trilateral")) + ".")
+    if has("oidn"):
+        a("8. *(not the paper's: next to OIDN)* the proposed filter beats OIDN on the beauty alone " +
+          verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "oidn")) + ", and OIDN with albedo+normal " +
+          verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "oidn_aux")) + ".")
+    a("")
+    a("The figures' qualitative claim (the proposed filter keeps detail better than ext-bilateral and"
+      " trilateral) can be judged from the panels below; the crops are picked automatically from the gradient"
+      " AOV, not by hand.")
+    a("")
+
+    # sweep
+    if sweeps:
+        a("## Parameter sweep")
+        a("")
+        a("13×13 window throughout. Proposed: σD ∈ {1, 2, 3}, σL ∈ {5, 10, 20, 40}, σG ∈ {0.05, 0.1, 0.2, 0.5, 1, 3}"
+          " (72 settings). Bilateral: σD ∈ {1, 2, 3}, σL ∈ {5, 10, 20, 40, 80} (15 settings).")
+        a("")
+        a("**What σG = 3 contributes.** wG = exp(−(1 − cos θ)² / 2σG²) with 1 − cos θ ∈ [0, 2], so at σG = 3"
+          " wG ≥ exp(−4/18) = 0.80 for every pair of gradients: it is nearly a constant ~0.9 added to wL, which turns"
+          " the filter into roughly a bilateral plus a Gaussian blur of weight ~0.9 with σD, whatever the"
+          " gradients. The table compares the paper's setting with the same σD = 2, σL = 10 without wG"
+          " (the bilateral at those σ), with small σG where wG does depend on the angle, and with a plain"
+          " bilateral at σL = 80 (close to a Gaussian blur):")
+        a("")
+        a("| Scene | SPP | Bilateral σD=2 σL=10 (no wG) | Proposed σG=3 (paper) | Proposed σG=0.2 | Proposed σG=0.05 | Bilateral σD=2 σL=80 | best Proposed | best Bilateral |")
+        a("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+
+        def lookup(s, p, f, **kv):
+            for prm, v in sweeps[(s, p, f)]:
+                if all(abs(prm[k] - x) < 1e-9 for k, x in kv.items()):
+                    return v
+            return None
+        for s in scenes:
+            for spp in spps:
+                a("| %s | %d | %s | %s | %s | %s | %s | %s | %s |" % (
+                    s.capitalize(), spp,
+                    fmt(lookup(s, spp, "bilateral", sigma_d=2, sigma_l=10), 3),
+                    fmt(lookup(s, spp, "gradient", sigma_d=2, sigma_l=10, sigma_g=3), 3),
+                    fmt(lookup(s, spp, "gradient", sigma_d=2, sigma_l=10, sigma_g=0.2), 3),
+                    fmt(lookup(s, spp, "gradient", sigma_d=2, sigma_l=10, sigma_g=0.05), 3),
+                    fmt(lookup(s, spp, "bilateral", sigma_d=2, sigma_l=80), 3),
+                    fmt(min(v for _, v in sweeps[(s, spp, "gradient")]), 3),
+                    fmt(min(v for _, v in sweeps[(s, spp, "bilateral")]), 3)))
+        a("")
+        a("Best σG per σD, σL (the σG column of the best proposed setting at each σD, σL; Cloud and Smoke at the"
+          " highest spp):")
+        a("")
+        for s in scenes:
+            spp = spps[-1]
+            by = {}
+            for prm, v in sweeps[(s, spp, "gradient")]:
+                k = (prm["sigma_d"], prm["sigma_l"])
+                if k not in by or v < by[k][1]:
+                    by[k] = (prm["sigma_g"], v)
+            a("- %s %d spp: " % (s.capitalize(), spp) + "; ".join(
+                "σD %g σL %g → σG %g (%.3f)" % (k[0], k[1], g, v) for k, (g, v) in sorted(by.items())))
+        a("")
+        a("Tuned vs paper: proposed (tuned) / bilateral (tuned) RMS = " + ", ".join(
+            "%s %d: %.3f" % (s.capitalize(), p, R(s, p, "gradient_tuned") / R(s, p, "bilateral_tuned")) for s, p in cells) + ".")
+        a("")
+
+    # OIDN
+    if has("oidn"):
+        a("## Intel Open Image Denoise")
+        a("")
+        a("`pyoidn` %s (PyPI), `RT` filter, `hdr=True`, `quality=\"high\"`, CPU. It denoises the whole beauty (direct"
+          " and indirect; our filters touch only the indirect layer)." % pyoidn_version())
+        a("")
+        a("- *OIDN (beauty)*: the noisy beauty alone.")
+        a("- *OIDN (albedo+normal)*: with auxiliary features built from gkrender's AOVs, `cleanAux=True` because"
+          " those AOVs are deterministic (found by ray marching, not by the random walk: docs/aovs.md):")
+        a("  - **albedo** = mask · (medium single-scattering albedo) + (1 − mask) · (environment radiance)."
+          " A volume has no surface albedo; what OIDN's albedo is for is telling texture from noise, and the"
+          " closest volume analogue is the colour the medium would reflect under white light, weighted by how much"
+          " of the pixel the medium covers (mask = opacity of the surface). For sky pixels OIDN asks for the"
+          " background colour itself; the environment here is a constant colour.%s" % (
+              "" if "oidn_albedo" not in info else " Values: " + "; ".join(
+                  "%s medium %s, sky %s" % (s.capitalize(), v[0], v[1]) for s, v in info["oidn_albedo"].items())))
+        a("  - **normal** = −gradient · mask: the gradient AOV points into the medium, so its negative is the outward"
+          " normal of the density iso-surface the mask and gradient are defined on (the paper's \"surface\"), the"
+          " closest thing a cloud has to a shading normal; it fades to zero where the pixel does not see the medium,"
+          " as an anti-aliased normal does. World space (OIDN does not need a particular space).")
+        a("")
+
+    # check
+    if check:
+        a("## The ctest-sized check (tests/paper)")
+        a("")
+        a("`ctest -R paper` runs the same pipeline small: 64×64, a 256 spp reference, 16 spp, the paper's"
+          " parameters. This run's numbers (`tests/paper/paper_check.sh render`):")
+        a("")
+        a("| Scene | PT | Bilateral | Ext-bilateral | Trilateral | Proposed | Proposed < Bilateral? |")
+        a("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+        d = {(r[0], r[1]): float(r[2]) for r in check}
+        for s in sorted({r[0] for r in check}):
+            a("| %s | %.3f | %.3f | %.3f | %.3f | %.3f | %s |" % (
+                s.capitalize(), d[(s, "PT")], d[(s, "bilateral")], d[(s, "extbilateral")], d[(s, "trilateral")],
+                d[(s, "gradient")], "yes" if d[(s, "gradient")] < d[(s, "bilateral")] else "**no**"))
+        a("")
+
+    # pictures
+    a("## Pictures")
+    a("")
+    a("All images are the beauty through the shipped OCIO config's display transform (display sRGB, view"
+      " Standard: `gkdenoise X.exr --colorconvert lin_rec709 sRGB -d uint8`), no tone mapping. Below each image,"
+      " zoomed ×%d (nearest neighbour): green = a smooth region (the window inside the medium whose gradients"
+      " vary least), magenta = a fluctuating contour (the window on the medium's edge whose gradients vary"
+      " most)." % max(1, int(round((int(args.res.split("x")[0]) / 2) / max(16, int(args.res.split("x")[0]) // 5)))))
+    a("")
+    a("Fig. 1, the gradient AOV of the reference as colour, RGB = (G + 1)/2 of the world-space unit gradient"
+      " (data, shown without colour management; white = no medium):")
+    a("")
+    a(" ".join("![%s gradient](results/fig1_gradient_%s.png)" % (s, s) for s in scenes))
+    a("")
+    for spp in sorted(spps, reverse=True):
+        for s in scenes:
+            a("%s, %d spp (like the paper's Figs. %s):" % (s.capitalize(), spp,
+                                                          {64: "2–3", 36: "4–5", 16: "6–7"}.get(spp, "2–7")))
+            a("")
+            a("![%s %d spp](results/%s)" % (s, spp, figs[(s, spp)]))
+            a("")
+    a("RMS against spp, every method (dotted grey: the paper's Table 1, its own scenes):")
+    a("")
+    a("![RMS vs spp](results/rms_vs_spp.png)")
+    a("")
+
+    # timings
+    a("## Run time of this reproduction")
+    a("")
+    for k, v in timings.items():
+        a("- %s: %.0f s" % (k, v))
+    ref_total = sum(info["refs"][s]["time"] for s in scenes)
+    a("- references (%s): %.0f s = %.1f min" % ("cached, rendered earlier" if all(info["refs"][s]["cached"] for s in scenes)
+                                               else "rendered in this run", ref_total, ref_total / 60))
+    total = timings["total (this run)"] + sum(info["refs"][s]["time"] for s in scenes if info["refs"][s]["cached"])
+    a("- whole reproduction, references included: %.0f s = %.1f min (budget: about 30 min)%s" % (
+        total, total / 60, "" if total <= 1800 else ": **over budget**, see above for where the time goes"))
+    a("")
+    path.write_text("\n".join(L))
+
+
+def pyoidn_version():
+    try:
+        from importlib.metadata import version
+        return version("pyoidn")
+    except Exception:
+        return "?"
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Small version of scripts/reproduce-paper (see docs/results.md), for ctest.
+#
+#   paper_check.sh render GKRENDER GKDENOISE WORKDIR
+#       renders Cloud and Smoke at 64x64 with gkrender (a 256 spp reference and
+#       a 16 spp test image with an independent seed), runs the four filters
+#       with the paper's section 3 parameters (13x13) through gkdenoise and
+#       writes eq. 3 (gkdenoise --rmslab) to WORKDIR/rms.txt: "scene method rms".
+#   paper_check.sh lower WORKDIR
+#       asserts that each filter lowers the RMS of the path-traced input.
+#   paper_check.sh beats WORKDIR SCENE
+#       asserts that gradient (the paper's filter) beats bilateral on SCENE.
+#
+# Needs only bash, awk and the two binaries (no Python, no network).
+# Sizes can be changed with PAPER_CHECK_RES, _SPP, _REF_SPP, _THREADS.
+set -euo pipefail
+mode=$1; shift
+filters="bilateral extbilateral trilateral gradient"
+
+case $mode in
+render)
+  gkrender=$1; gkdenoise=$2; work=$3
+  res=${PAPER_CHECK_RES:-64x64}
+  spp=${PAPER_CHECK_SPP:-16}
+  ref_spp=${PAPER_CHECK_REF_SPP:-256}
+  threads=${PAPER_CHECK_THREADS:-2}
+  mkdir -p "$work"
+  # The paper's section 3 parameters, 13x13 window (radius 6).
+  declare -A params=(
+    [bilateral]="sigma_d=2:sigma_l=20"
+    [extbilateral]="sigma_d=3:sigma_l=10"
+    [trilateral]="sigma_s=2:sigma_s2=2.236:sigma_i=40:sigma_j=50"
+    [gradient]="sigma_d=2:sigma_l=10:sigma_g=3"
+  )
+  rms() {  # rms A B -> the number gkdenoise prints
+    local v
+    v=$("$gkdenoise" -q "$1" "$2" --rmslab | awk -F': ' '/RMS Lab error/ {print $NF}')
+    [[ -n $v ]] || { echo "no RMS from gkdenoise --rmslab $1 $2" >&2; exit 2; }
+    echo "$v"
+  }
+  table=$work/rms.txt.tmp
+  : > "$table"
+  for scene in cloud smoke; do
+    ref=$work/${scene}_ref.exr; pt=$work/${scene}_pt.exr
+    "$gkrender" -q --scene "$scene" --res "$res" --spp "$ref_spp" --seed 7919 --threads "$threads" -o "$ref"
+    "$gkrender" -q --scene "$scene" --res "$res" --spp "$spp" --seed $((1000 + spp)) --threads "$threads" -o "$pt"
+    echo "$scene PT $(rms "$pt" "$ref")" >> "$table"
+    for f in $filters; do
+      out=$work/${scene}_$f.exr
+      "$gkdenoise" -q --threads "$threads" "$pt" --denoise:filter=$f:radius=6:${params[$f]} -o "$out"
+      echo "$scene $f $(rms "$out" "$ref")" >> "$table"
+    done
+  done
+  mv "$table" "$work/rms.txt"
+  echo "RMS (eq. 3) at $res, PT $spp spp vs a $ref_spp spp reference:"
+  cat "$work/rms.txt"
+  ;;
+lower)
+  work=$1
+  awk -v filters="$filters" '
+    { v[$1 " " $2] = $3; s[$1] = 1 }
+    END {
+      n = split(filters, f, " "); bad = 0
+      for (sc in s) for (i = 1; i <= n; i++) {
+        k = sc " " f[i]
+        if (!(k in v) || !((sc " PT") in v)) { print "missing " k; bad = 1; continue }
+        ok = v[k] + 0 < v[sc " PT"] + 0
+        printf "%s: %s %s: %s -> %s\n", (ok ? "ok" : "FAIL"), sc, f[i], v[sc " PT"], v[k]
+        if (!ok) bad = 1
+      }
+      exit bad
+    }' "$work/rms.txt"
+  ;;
+beats)
+  work=$1; scene=$2
+  awk -v sc="$scene" '
+    $1 == sc && $2 == "gradient" { g = $3 } $1 == sc && $2 == "bilateral" { b = $3 }
+    END {
+      if (g == "" || b == "") { print "missing rows for " sc; exit 2 }
+      ok = g + 0 < b + 0
+      printf "%s: %s gradient %s %s bilateral %s\n", (ok ? "ok" : "FAIL"), sc, g, (ok ? "<" : ">="), b
+      exit !ok
+    }' "$work/rms.txt"
+  ;;
+*) echo "usage: $0 render|lower|beats ..." >&2; exit 2 ;;
+esac
