@@ -303,7 +303,8 @@ def main():
     ap.add_argument("--quick", action="store_true",
                     help="tiny run (64x64, references 256 spp, 4/8/16 spp) into out/paper-quick/")
     ap.add_argument("--res", default="400x400")
-    ap.add_argument("--ref-spp", type=int, default=2000)
+    ap.add_argument("--ref-spp", default="2000",
+                    help="reference spp: N, or per scene as cloud=N,smoke=M (default 2000, the paper's)")
     ap.add_argument("--spp", default="16,36,64")
     ap.add_argument("--scenes", default="cloud,smoke")
     ap.add_argument("--threads", type=int, default=2)
@@ -317,7 +318,7 @@ def main():
     root = args.root.resolve()
     t_start = time.perf_counter()
     if args.quick:
-        args.res, args.ref_spp, args.spp = "64x64", 256, "4,8,16"
+        args.res, args.ref_spp, args.spp = "64x64", "256", "4,8,16"
         args.reps = 1
         args.docs = args.docs or root / "out/paper-quick/docs"
     docs = (args.docs or root / "docs").resolve()
@@ -329,6 +330,11 @@ def main():
     spps = [int(s) for s in args.spp.split(",")]
     scenes = args.scenes.split(",")
     tools = Tools(root, args.threads)
+    if "=" in args.ref_spp:
+        ref_spp = {k: int(v) for k, v in (kv.split("=") for kv in args.ref_spp.split(","))}
+    else:
+        ref_spp = {s: int(args.ref_spp) for s in scenes}
+    args.ref_spp_of = ref_spp
     w, h = (int(v) for v in args.res.lower().split("x"))
     crop = max(16, w // 5)
     res = {s: {p: {} for p in spps} for s in scenes}
@@ -338,8 +344,8 @@ def main():
     # 1. references (cached) and test images
     t0 = time.perf_counter()
     for scene in scenes:
-        ref = cache / ("ref_%s_%s_%dspp_seed%d.exr" % (scene, args.res, args.ref_spp, REF_SEED))
-        t, cached = render(tools, scene, args.res, args.ref_spp, REF_SEED, ref)
+        ref = cache / ("ref_%s_%s_%dspp_seed%d.exr" % (scene, args.res, ref_spp[scene], REF_SEED))
+        t, cached = render(tools, scene, args.res, ref_spp[scene], REF_SEED, ref)
         info["refs"][scene] = {"path": ref, "time": t, "cached": cached}
         for spp in spps:
             pt = cache / ("pt_%s_%s_%dspp_seed%d.exr" % (scene, args.res, spp, PT_SEED_BASE + spp))
@@ -428,7 +434,7 @@ def main():
         crops = pick_crops(ref, crop)
         info.setdefault("crops", {})[scene] = crops
         for spp in spps:
-            pngs, titles = [ref_png], ["Reference (%d spp)" % args.ref_spp]
+            pngs, titles = [ref_png], ["Reference (%d spp)" % ref_spp[scene]]
             for m in methods_shown:
                 p = work / ("%s_%d_%s.png" % (scene, spp, m))
                 to_png(tools, res[scene][spp][m]["path"], p)
@@ -468,12 +474,26 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("## Setup")
     a("")
     a("- Scenes: gkrender's built-in %s at %s (`testdata/*.json`)." % (" and ".join(s.capitalize() for s in scenes), args.res))
-    a("- References: %d spp, seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
-      " `gkrender:render_time`, %d threads, `nice -n 19` on a shared 2-core machine):" % (args.ref_spp, REF_SEED, args.threads))
+    a("- References: seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
+      " `gkrender:render_time`, %d threads, `nice -n 19` on a 2-core machine shared with other engineers'"
+      " builds and benchmarks):" % (REF_SEED, args.threads))
     for s in scenes:
         r = info["refs"][s]
-        a("  %s %.0f s (%.1f min)%s." % (s.capitalize(), r["time"], r["time"] / 60,
-                                          ", from the cache this run" if r["cached"] else ""))
+        a("  %s %d spp%s: %.0f s (%.1f min)%s." % (
+            s.capitalize(), args.ref_spp_of[s], "" if args.ref_spp_of[s] == 2000 else " (**not the paper's 2000**)",
+            r["time"], r["time"] / 60, ", rendered before this run and read from the cache" if r["cached"] else ""))
+    if len(spps) >= 2:
+        a("- The reference's own noise. Against a noisy reference, RMS² ≈ (error vs the true image)² +"
+          " (reference noise)². Fitting the PT rows as RMS² = a + b/spp gives the reference noise √a:")
+        for s in scenes:
+            x = np.array([1.0 / p for p in spps])
+            y = np.array([res[s][p]["PT"]["rms"] ** 2 for p in spps])
+            b, a0 = np.polyfit(x, y, 1)
+            info.setdefault("floor", {})[s] = a0
+            a("  %s: %s (a = %.3f, b = %.1f)." % (s.capitalize(), ("≈ %.2f Lab units" % math.sqrt(a0)) if a0 > 0 else
+                                                 "the fit cannot tell (a ≤ 0)", a0, b))
+        a("  A rough estimate: Lab is not linear and outliers do not fall as 1/spp. Every filtered RMS below includes this floor, which compresses the differences between the filters"
+          " (the paper's numbers do too). The table is not corrected for it.")
     a("- Test images: %s spp, seed 1000 + spp (independent of the reference's)." % "/".join(map(str, spps)))
     a("- Filters: `gkdenoise --denoise:filter=NAME` with the paper's §3 parameters, radius 6 (13×13), CIE Lab,"
       " indirect layer only, mask rule (mask 0 → bilateral σD = 2 σL = 20, mask 1 → the filter, blended in linear"
