@@ -4,9 +4,12 @@
 // filter's growth with image size and window size.
 //
 //   bench_filters [--threads N] [--reps N] [--quick] [--only NAME]
+//                 [--plugin-dir DIR]
 //
 // --only NAME times just that plugin at 400x400, 13x13, without OpenCV: the
 // short run to put under `valgrind --tool=callgrind` or `perf record`.
+// --plugin-dir DIR loads the plugins from DIR instead of the build's folder,
+// so that a saved copy of an earlier build can be timed in the same run.
 //
 // GKDENOISE_FORCE_BASELINE=1 makes the host load the x86-64 baseline build
 // of the plugins instead of the x86-64-v3 one.
@@ -33,6 +36,7 @@ struct Options {
     int reps    = 51; // for 400x400; bigger images scale this down
     bool quick  = false;
     std::string only; // a single filter, for profiling
+    std::string plugin_dir = GK_BENCH_PLUGIN_DIR;
 };
 
 /// A noisy Lab image with a smoothly turning unit gradient field, like the
@@ -82,7 +86,7 @@ double median_ms(int reps, const std::function<void()>& work)
 
 class Bench {
 public:
-    explicit Bench(const Options& opt) : opt_(opt), registry_({GK_BENCH_PLUGIN_DIR})
+    explicit Bench(const Options& opt) : opt_(opt), registry_({opt.plugin_dir})
     {
         cv::setNumThreads(opt.threads);
     }
@@ -216,10 +220,12 @@ Options parse_options(int argc, char** argv)
             opt.quick = true;
         else if (arg == "--only" && i + 1 < argc)
             opt.only = argv[++i];
+        else if (arg == "--plugin-dir" && i + 1 < argc)
+            opt.plugin_dir = argv[++i];
         else {
             std::fprintf(stderr,
                          "usage: bench_filters [--threads N] [--reps N] [--quick] "
-                         "[--only NAME]\n");
+                         "[--only NAME] [--plugin-dir DIR]\n");
             std::exit(2);
         }
     }

@@ -64,6 +64,13 @@ struct HalfWindowTap {
     float log2_wd;
 };
 
+/// The taps as the hot loops read them: held by value, so that their count
+/// is not reloaded from the vector after every store (see Planes3View).
+struct TapList {
+    const HalfWindowTap* begin;
+    size_t count;
+};
+
 /// The offsets after 0 in row-major order (dy > 0, or dy = 0 and dx > 0),
 /// listed column by column: consecutive taps then add into different rows
 /// of the sums, so a tap's read-modify-write of 8 sums never overlaps the
@@ -84,12 +91,14 @@ inline std::vector<HalfWindowTap> forward_half_window(const SpatialKernel& spati
 namespace detail {
 
 /// Weighs the kLanes pixels from (x0, y) against their forward half windows
-/// and adds each pair to both pixels' sums.
+/// and adds each pair, and the pixels themselves, to both pixels' sums.
+/// (Weighing all taps first and adding them in a second loop frees vector
+/// registers, but measured 10-15% slower: the weights' round trip through
+/// memory costs more than the spills it saves.)
 template <bool Clip, class Kernel>
 inline void accumulate_block(const Kernel& kernel, const Planes3& src,
-                             const SpatialKernel& spatial,
-                             const std::vector<HalfWindowTap>& taps, int x0, int y,
-                             const SumPlanes::View sums)
+                             const SpatialKernel& spatial, const TapList taps, int x0,
+                             int y, const SumPlanes::View sums)
 {
     using OIIO::simd::select;
     const size_t c           = src.index(x0, y);
@@ -103,7 +112,8 @@ inline void accumulate_block(const Kernel& kernel, const Planes3& src,
     vfloat w = k.weight(centre, c, self, vfloat(spatial.log2_weight(0, 0)));
     if (Clip) w = select(columns_inside(x0, 0, src.width), w, vfloat::Zero());
     own.add(w, self);
-    for (const HalfWindowTap& tap : taps) {
+    for (size_t t = 0; t < taps.count; ++t) {
+        const HalfWindowTap& tap = taps.begin[t];
         if (tap.dy > last_row) continue;
         const size_t j   = c + tap.offset;
         const LabVec lab = load_lab(planes, j);
@@ -124,7 +134,8 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
                              const SpatialKernel& spatial, float* out, int nthreads)
 {
     const int r                           = spatial.radius();
-    const std::vector<HalfWindowTap> taps = forward_half_window(spatial, src.width);
+    const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.width);
+    const TapList taps{half.data(), half.size()};
     SumPlanes storage(src.width, src.height, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
 
