@@ -172,20 +172,21 @@ std::vector<float> naive_trilateral(const LabImage& img, int radius,
 
 // --- Tolerances ---------------------------------------------------------------
 
-// OIIO's fast_exp is within 230 ulp of exp (its own measurement over the
-// float range), i.e. a relative error of at most 230 * 2^-23 = 2.7e-5 on
-// every weight. A weighted mean whose weights are each off by a factor
-// (1 +- e) moves by at most 2e times the spread of the values averaged, so
-// with the exponent's float rounding and 169-term float sums adding about
-// 1e-5 more, the plugins may differ from the double-precision references by
-// 2 * (2.7e-5 + 1e-5) * (value spread). The test images span < 130 L*.
-constexpr double kWeightRelError = 2.7e-5 + 1e-5;
+// The plugins' weight_exp2 (plugins/common/window_filter.h) is within a
+// relative error of 2.7e-6 of 2^x (its degree-4 polynomial, float rounding
+// included), so every weight is off by a factor (1 +- 2.7e-6) at most. A
+// weighted mean whose weights are each off by a factor (1 +- e) moves by at
+// most 2e times the spread of the values averaged, so with the exponent's
+// float rounding and 169-term float sums adding about 1e-5 more, the plugins
+// may differ from the double-precision references by
+// 2 * (2.7e-6 + 1e-5) * (value spread). The test images span < 130 L*.
+constexpr double kWeightRelError = 2.7e-6 + 1e-5;
 constexpr double kValueSpread    = 130.0;
-constexpr double kMeanTolerance  = 2.0 * kWeightRelError * kValueSpread; // 0.01
+constexpr double kMeanTolerance  = 2.0 * kWeightRelError * kValueSpread; // 0.0033
 
-// The trilateral's J (itself from fast_exp, absolute error <= 2.7e-5) scales
-// D = ln wI - ln wR inside the exponent, so a weight is off by up to
-// 2.7e-5 * |D| more. |D| is large only for pairs that involve an outlier
+// The trilateral's J (itself from weight_exp2, absolute error <= 2.7e-6)
+// scales D = ln wI - ln wR inside the exponent, so a weight is off by up to
+// 2.7e-6 * |D| more. |D| is large only for pairs that involve an outlier
 // (large ROAD), and there up to ~20 on these images; two passes double it.
 // So the worst pixel may be 2 * 20 times further off, while on average over
 // the image, where such pairs are rare, the weighted-mean bound holds.
@@ -218,7 +219,10 @@ struct Case {
 // Small images keep the naive references fast; 24x20 with radius 3 has
 // clipped windows on every side and an interior, 24x20 with radius 6 is the
 // paper's 13x13 window with the vector path's masked blocks at both ends.
-const Case kCases[] = {{24, 20, 3}, {24, 20, 6}};
+// 27x19 with radius 4 ends each row in a block of 3 pixels, whose other 5
+// lanes fall on the next row: they must neither count nor disturb it (the
+// symmetric filters add their zero-weighted pairs there).
+const Case kCases[] = {{24, 20, 3}, {24, 20, 6}, {27, 19, 4}};
 
 /// Runs check(image, radius, variant) on every case, for both plugin builds.
 template <class Check>
@@ -388,8 +392,8 @@ TEST_CASE(
     const LabImage img = noisy_image(24, 20, 6);
     const auto out     = run_filter(
             "bilateral", img, {{"radius", "3"}, {"sigma_d", "1.5"}, {"sigma_l", "1e6"}});
-    // With sigma_l = 1e6, wL >= exp(-200^2 / 2e12) = 1 - 2e-8: only fast_exp
-    // error remains.
+    // With sigma_l = 1e6, wL >= exp(-200^2 / 2e12) = 1 - 2e-8: only the
+    // plugins' exp2 error remains.
     require_close(out, naive_gaussian_blur(img, 3, 1.5), kMeanTolerance);
 }
 
@@ -407,8 +411,14 @@ TEST_CASE("the filters give the same result on one thread and on several")
 {
     const std::string name =
         GENERATE("bilateral", "extbilateral", "trilateral", "gradient");
-    const LabImage img = noisy_image(40, 33, 8);
+    // 33 rows at radius 6 are five bands of 7 rows for the symmetric
+    // filters, so several bands of each parity run at once; 43 columns end
+    // every row in a partial block, whose spare lanes reach the next row.
+    const LabImage img = noisy_image(43, 33, 8);
     INFO(name);
-    CHECK(run_filter(name, img, {}, Variant::Default, 1) ==
-          run_filter(name, img, {}, Variant::Default, 0));
+    const auto one_thread = run_filter(name, img, {}, Variant::Default, 1);
+    for (int nthreads : {2, 3, 0}) {
+        INFO(nthreads << " threads");
+        CHECK(run_filter(name, img, {}, Variant::Default, nthreads) == one_thread);
+    }
 }
