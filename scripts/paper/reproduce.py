@@ -199,27 +199,34 @@ def to_png(tools, exr, png):
 
 def pick_crops(ref_path, size):
     """A smooth region and a fluctuating contour, chosen from the gradient AOV:
-    the window inside the medium whose gradients vary least, and the window on
-    the medium's edge whose gradients vary most."""
+    the window fully inside the medium whose gradients vary least, and the
+    window (mostly on the medium, its silhouette allowed) whose gradients vary
+    most. Variation = mean 1 - cos between medium pixels and their right/down
+    medium neighbours, so the silhouette itself does not count."""
     mask = exr_read(ref_path, ["mask.Y"])[..., 0]
     g = exr_read(ref_path, ["gradient.X", "gradient.Y", "gradient.Z"])
     h, w = mask.shape
-    # angular variation: 1 - cos between a pixel's gradient and its right/down neighbours
-    dx = 1 - np.sum(g[:, 1:] * g[:, :-1], axis=-1)
-    dy = 1 - np.sum(g[1:] * g[:-1], axis=-1)
+    med = mask > 0.5
     var = np.zeros((h, w), np.float32)
-    var[:, 1:] += dx
-    var[1:] += dy
-    step = max(1, size // 4)
+    cnt = np.zeros((h, w), np.float32)
+    both = med[:, 1:] & med[:, :-1]
+    var[:, 1:] += np.where(both, 1 - np.sum(g[:, 1:] * g[:, :-1], axis=-1), 0)
+    cnt[:, 1:] += both
+    both = med[1:] & med[:-1]
+    var[1:] += np.where(both, 1 - np.sum(g[1:] * g[:-1], axis=-1), 0)
+    cnt[1:] += both
+    step = max(1, size // 8)
     best_smooth, best_contour = None, None
     for y in range(0, h - size + 1, step):
         for x in range(0, w - size + 1, step):
+            c = float(cnt[y:y + size, x:x + size].sum())
+            if c == 0:
+                continue
+            v = float(var[y:y + size, x:x + size].sum()) / c
             m = mask[y:y + size, x:x + size]
-            v = float(var[y:y + size, x:x + size].mean())
             if m.min() > 0.99 and (best_smooth is None or v < best_smooth[0]):
                 best_smooth = (v, x, y)
-            frac = float((m > 0.5).mean())
-            if 0.3 < frac < 0.8 and (best_contour is None or v > best_contour[0]):
+            if float(med[y:y + size, x:x + size].mean()) > 0.7 and (best_contour is None or v > best_contour[0]):
                 best_contour = (v, x, y)
     if best_smooth is None:
         best_smooth = (0, (w - size) // 2, (h - size) // 2)
@@ -704,9 +711,9 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("")
     a("All images are the beauty through the shipped OCIO config's display transform (display sRGB, view"
       " Standard: `gkdenoise X.exr --colorconvert lin_rec709 sRGB -d uint8`), no tone mapping. Below each image,"
-      " zoomed ×%d (nearest neighbour): green = a smooth region (the window inside the medium whose gradients"
-      " vary least), magenta = a fluctuating contour (the window on the medium's edge whose gradients vary"
-      " most)." % max(1, int(round((int(args.res.split("x")[0]) / 2) / max(16, int(args.res.split("x")[0]) // 5)))))
+      " zoomed ×%d (nearest neighbour): green = a smooth region (the window fully inside the medium whose"
+      " gradients vary least), magenta = a fluctuating contour (the window, at least 70 %% medium, whose"
+      " gradients vary most between neighbouring medium pixels)." % max(1, int(round((int(args.res.split("x")[0]) / 2) / max(16, int(args.res.split("x")[0]) // 5)))))
     a("")
     a("Fig. 1, the gradient AOV of the reference as colour, RGB = (G + 1)/2 of the world-space unit gradient"
       " (data, shown without colour management; white = no medium):")
