@@ -130,20 +130,34 @@ def render(tools, scene, res, spp, seed, out):
 
 # ---------------------------------------------------------------- filters
 
-def run_filter(tools, pt, ref, filt, params, out, reps):
-    """Denoise once per rep (writing out), return (RMS, min --denoise time)."""
-    times, rms = [], None
-    for _ in range(reps):
-        cmd = [tools.denoise, "--runstats", "--threads", str(tools.threads), str(pt),
-               "--denoise:filter=%s:radius=6:%s" % (filt, modifiers(params)), "-o", str(out),
-               str(ref), "--rmslab"]
-        txt = tools.run(cmd)
-        m = re.search(r"--denoise took ([0-9.]+)s", txt)
-        if not m:
-            sys.exit("no --denoise time in:\n" + txt)
-        times.append(float(m.group(1)))
-        rms = parse_rms(txt)[0]
-    return rms, min(times)
+def timing_input(tools, pt, out):
+    """pt with mask.Y = 1 everywhere: --denoise then runs the chosen filter
+    alone over the whole frame (the mask rule's bilateral fallback runs only
+    where mask < 1), which is what Table 1's runtime is about."""
+    if not out.exists():
+        chans = re.search(r"channel list: (.*)", tools.run([tools.denoise, str(pt), "--info"])).group(1)
+        chans = ",".join("mask.Y=1.0" if c.strip() == "mask.Y" else c.strip() for c in chans.split(","))
+        tools.run([tools.denoise, "-q", str(pt), "--ch", chans, "-o", str(out)])
+    return out
+
+
+def denoise_time(txt):
+    m = re.search(r"--denoise took ([0-9.]+)s", txt)
+    if not m:
+        sys.exit("no --denoise time in:\n" + txt)
+    return float(m.group(1))
+
+
+def run_filter(tools, pt, ref, filt, params, out, reps, tinput):
+    """Denoise pt into out; return (RMS, time of the whole --denoise step,
+    min over reps of the filter alone on the whole frame)."""
+    mod = "--denoise:filter=%s:radius=6:%s" % (filt, modifiers(params))
+    txt = tools.run([tools.denoise, "--runstats", "--threads", str(tools.threads), str(pt), mod, "-o", str(out),
+                     str(ref), "--rmslab"])
+    rms, pipe = parse_rms(txt)[0], denoise_time(txt)
+    ftimes = [denoise_time(tools.run([tools.denoise, "-q", "--runstats", "--threads", str(tools.threads),
+                                      str(tinput), mod])) for _ in range(reps)]
+    return rms, pipe, min(ftimes)
 
 
 def sweep(tools, pt, ref, filt, grid):
@@ -367,11 +381,12 @@ def main():
         ref = info["refs"][scene]["path"]
         for spp in spps:
             pt = res[scene][spp]["PT"]["path"]
+            tin = timing_input(tools, pt, work / ("%s_%d_mask1.exr" % (scene, spp)))
             for f in FILTERS:
                 out = work / ("%s_%d_%s.exr" % (scene, spp, f))
-                r, t = run_filter(tools, pt, ref, f, PAPER_PARAMS[f], out, args.reps)
-                res[scene][spp][f] = {"rms": r, "time": t, "path": out, "params": PAPER_PARAMS[f]}
-                log("%s %3d spp %-12s RMS %.3f  %.3f s" % (scene, spp, f, r, t))
+                r, pipe, t = run_filter(tools, pt, ref, f, PAPER_PARAMS[f], out, args.reps, tin)
+                res[scene][spp][f] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": PAPER_PARAMS[f]}
+                log("%s %3d spp %-12s RMS %.3f  filter %.3f s, --denoise %.3f s" % (scene, spp, f, r, t, pipe))
     timings["four filters, paper parameters"] = time.perf_counter() - t0
 
     # 3. OIDN
@@ -415,8 +430,9 @@ def main():
                     sweeps[(scene, spp, f)] = s
                     best = min(s, key=lambda pv: pv[1])[0]
                     out = work / ("%s_%d_%s_tuned.exr" % (scene, spp, f))
-                    r, t = run_filter(tools, pt, ref, f, best, out, args.reps)
-                    res[scene][spp][f + "_tuned"] = {"rms": r, "time": t, "path": out, "params": best}
+                    tin = work / ("%s_%d_mask1.exr" % (scene, spp))
+                    r, pipe, t = run_filter(tools, pt, ref, f, best, out, args.reps, tin)
+                    res[scene][spp][f + "_tuned"] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": best}
                     log("%s %3d spp %s tuned %s RMS %.3f" % (scene, spp, f, modifiers(best), r))
         timings["parameter sweep"] = time.perf_counter() - t0
 
@@ -509,8 +525,10 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
         a("  %s `%s`;" % (LABEL[f], modifiers(PAPER_PARAMS[f])))
     a("  trilateral's σr is not given in §3; gkdenoise uses the bilateral's 20.")
     a("- RMS: eq. 3, `gkdenoise OUT.exr REF.exr --rmslab` on the beauty RGB.")
-    a("- Runtime: the `--denoise` step as `gkdenoise --runstats` reports it (includes the mask-0 bilateral"
-      " fallback, excludes reading and writing), %d threads, the minimum of %d runs. OIDN: `pyoidn.denoise`"
+    a("- Runtime: the filter alone over the whole frame, as `gkdenoise --runstats` reports the `--denoise` step"
+      " on a copy of the PT image with `mask.Y` set to 1 (so the mask rule's bilateral fallback does not run;"
+      " colour conversion to and from Lab included, file reading and writing excluded), %d threads, the minimum"
+      " of %d runs. The real runs' `--denoise` times (with the fallback) are in a separate table. OIDN: `pyoidn.denoise`"
       " wall time after a warm-up call (CPU device, all cores), minimum of %d runs. The machine was shared with"
       " other engineers' builds and benchmarks, so absolute times are noisy; ratios less so." %
       (args.threads, args.reps, args.reps))
@@ -570,6 +588,16 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
             a("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 s.capitalize(), spp, fmt(q[0], 3), fmt(pq[0], 3), fmt(q[1], 3), fmt(pq[1], 3),
                 fmt(q[2], 2), fmt(pq[2], 2), fmt(q[3], 2), fmt(pq[3], 2)))
+    a("")
+
+    a("Runtime of the whole `--denoise` step in the real runs (the chosen filter where mask > 0, the bilateral"
+      " fallback where mask < 1, Lab conversions; one run each), s:")
+    a("")
+    a("| Scene | SPP | " + " | ".join(LABEL[f] for f in FILTERS) + " |")
+    a("| --- | ---: |" + " ---: |" * len(FILTERS))
+    for s in scenes:
+        for spp in spps:
+            a("| %s | %d | " % (s.capitalize(), spp) + " | ".join(fmt(res[s][spp][f]["pipe"], 3) for f in FILTERS) + " |")
     a("")
 
     # claims
