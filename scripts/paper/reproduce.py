@@ -296,7 +296,8 @@ def plot_rms(res, spps, scenes, methods, out, show_paper):
         for m in methods:
             ys = [res[scene][s].get(m, {}).get("rms") for s in spps]
             if all(y is not None for y in ys):
-                ax.plot(spps, ys, marker="o", label=LABEL[m])
+                ls = "--" if m.endswith("_tuned") else ("-." if m.startswith("oidn") else "-")
+                ax.plot(spps, ys, marker="o", ls=ls, label=LABEL[m])
         if show_paper:
             for m in ["PT"] + FILTERS:
                 ax.plot([16, 36, 64], [PAPER_TABLE[scene][s][m][0] for s in (16, 36, 64)],
@@ -304,8 +305,12 @@ def plot_rms(res, spps, scenes, methods, out, show_paper):
             ax.plot([], [], ls=":", color="grey", lw=1, label="paper's Table 1 (its own scenes)")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        from matplotlib.ticker import NullFormatter, ScalarFormatter
         ax.set_xticks(spps)
         ax.set_xticklabels([str(s) for s in spps])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(ScalarFormatter())
         ax.set_xlabel("samples per pixel")
         ax.set_ylabel("RMS, eq. 3 (CIE Lab)")
         ax.set_title(scene.capitalize())
@@ -631,6 +636,10 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("6. *... and only a little worse than the extended bilateral's* (paper: 1.03–1.06×, here taken as ≤ 1.25×): " +
       verdict(lambda s, p: T(s, p, "gradient") <= 1.25 * T(s, p, "extbilateral")) + "; measured ratio %.2f–%.2f×." %
       (min(ratio[c][3] for c in cells), max(ratio[c][3] for c in cells)))
+    a("   (How to read 5–6: runtimes compare implementations as much as methods. The trilateral filter is two"
+      " passes plus an impulse statistic (ROAD) per pixel per pass, so for equally optimised code a few times a"
+      " one-pass filter is what to expect; here all four share one vectorised window loop, the paper's were"
+      " its own single-threaded code on a 2008 CPU.)")
     a("7. *The order Bilateral > Ext-bilateral > Trilateral in RMS* (paper: all 6 cases, ties on Smoke): "
       "bilateral > ext-bilateral " + verdict(lambda s, p: R(s, p, "bilateral") > R(s, p, "extbilateral")) +
       "; ext-bilateral > trilateral " + verdict(lambda s, p: R(s, p, "extbilateral") > R(s, p, "trilateral")) + ".")
