@@ -638,7 +638,7 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
       (min(ratio[c][3] for c in cells), max(ratio[c][3] for c in cells)))
     a("   (How to read 5–6: runtimes compare implementations as much as methods. The trilateral filter is two"
       " passes plus an impulse statistic (ROAD) per pixel per pass, so for equally optimised code a few times a"
-      " one-pass filter is what to expect; here all four share one vectorised window loop, the paper's were"
+      " one-pass filter is what to expect; here all four are SIMD C++ plugins of one codebase (bilateral, trilateral and the proposed share one window driver), the paper's were"
       " its own single-threaded code on a 2008 CPU.)")
     a("7. *The order Bilateral > Ext-bilateral > Trilateral in RMS* (paper: all 6 cases, ties on Smoke): "
       "bilateral > ext-bilateral " + verdict(lambda s, p: R(s, p, "bilateral") > R(s, p, "extbilateral")) +
