@@ -222,7 +222,8 @@ struct Case {
 // 27x19 with radius 4 ends each row in a block of 3 pixels, whose other 5
 // lanes fall on the next row: they must neither count nor disturb it (the
 // symmetric filters add their zero-weighted pairs there).
-const Case kCases[] = {{24, 20, 3}, {24, 20, 6}, {27, 19, 4}};
+// 140x12: a wide row, several blocks of each kind per row, a 4-pixel tail.
+const Case kCases[] = {{24, 20, 3}, {24, 20, 6}, {27, 19, 4}, {140, 12, 3}};
 
 /// Runs check(image, radius, variant) on every case, for both plugin builds.
 template <class Check>
