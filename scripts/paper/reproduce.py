@@ -518,10 +518,12 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
             y = np.array([res[s][p]["PT"]["rms"] ** 2 for p in spps])
             b, a0 = np.polyfit(x, y, 1)
             info.setdefault("floor", {})[s] = a0
-            a("  %s: %s (a = %.3f, b = %.1f)." % (s.capitalize(), ("≈ %.2f Lab units" % math.sqrt(a0)) if a0 > 0 else
-                                                 "the fit cannot tell (a ≤ 0)", a0, b))
+            a("  %s: %s (a = %.3f, b = %.1f; the same model's b / %d spp gives %.2f)." % (
+                s.capitalize(), ("≈ %.2f Lab units" % math.sqrt(a0)) if a0 > 0 else "the fit cannot tell (a ≤ 0)",
+                a0, b, args.ref_spp_of[s], math.sqrt(max(b, 0) / args.ref_spp_of[s])))
         a("  A rough estimate: Lab is not linear and outliers do not fall as 1/spp. Every filtered RMS below includes this floor, which compresses the differences between the filters"
-          " (the paper's numbers do too). The table is not corrected for it.")
+          " (the paper's numbers do too). The table is not corrected for it: subtracting a constant from every RMS² would"
+          " not change which filter wins, only pull the ratios further from 1.")
     a("- Test images: %s spp, seed 1000 + spp (independent of the reference's)." % "/".join(map(str, spps)))
     a("- Filters: `gkdenoise --denoise:filter=NAME` with the paper's §3 parameters, radius 6 (13×13), CIE Lab,"
       " indirect layer only, mask rule (mask 0 → bilateral σD = 2 σL = 20, mask 1 → the filter, blended in linear"
