@@ -38,6 +38,7 @@ LABEL = {
     "gradient_tuned": "Proposed (tuned)",
     "oidn": "OIDN (beauty)",
     "oidn_aux": "OIDN (albedo+normal)",
+    "floor": "floor: PT direct + ref. indirect",
 }
 # Table 1 of the paper: (RMS, runtime s) per scene, spp, method.
 PAPER_TABLE = {
@@ -297,7 +298,8 @@ def plot_rms(res, spps, scenes, methods, out, show_paper):
             ys = [res[scene][s].get(m, {}).get("rms") for s in spps]
             if all(y is not None for y in ys):
                 ls = "--" if m.endswith("_tuned") else ("-." if m.startswith("oidn") else "-")
-                ax.plot(spps, ys, marker="o", ls=ls, label=LABEL[m])
+                kw = dict(color="black", ls=":", marker="x") if m == "floor" else dict(marker="o", ls=ls)
+                ax.plot(spps, ys, label=LABEL[m], **kw)
         if show_paper:
             for m in ["PT"] + FILTERS:
                 ax.plot([16, 36, 64], [PAPER_TABLE[scene][s][m][0] for s in (16, 36, 64)],
@@ -378,6 +380,11 @@ def main():
             t, _ = render(tools, scene, args.res, spp, PT_SEED_BASE + spp, pt)
             info["pt_render"][(scene, spp)] = t
             res[scene][spp]["PT"] = {"rms": tools.rms(pt, ref), "time": None, "path": pt}
+            # what a perfect indirect-only filter would leave: the PT image's direct light (not filtered by
+            # any of the four) plus the reference's indirect light
+            txt = tools.run([tools.denoise, "-q", str(pt), "--ch", "R=direct.R,G=direct.G,B=direct.B", str(ref),
+                             "--ch", "R=indirect.R,G=indirect.G,B=indirect.B", "--add", str(ref), "--rmslab"])
+            res[scene][spp]["floor"] = {"rms": parse_rms(txt)[0], "time": None}
     timings["renders (this run, cached ones excluded)"] = time.perf_counter() - t0
 
     # 2. the four filters with the paper's parameters
@@ -474,7 +481,7 @@ def main():
                   "%s, %d spp, %s: green = smooth region, magenta = fluctuating contour (zoomed below each image)"
                   % (scene.capitalize(), spp, args.res))
             figs[(scene, spp)] = name
-    plot_methods = ["PT"] + FILTERS + ["gradient_tuned", "bilateral_tuned", "oidn", "oidn_aux"]
+    plot_methods = ["PT"] + FILTERS + ["gradient_tuned", "bilateral_tuned", "oidn", "oidn_aux", "floor"]
     plot_rms(res, spps, scenes, plot_methods, pics / "rms_vs_spp.png", show_paper=(spps == [16, 36, 64]))
     timings["pictures"] = time.perf_counter() - t0
     timings["total (this run)"] = time.perf_counter() - t_start
@@ -554,7 +561,7 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
         sep += " ---: | ---: | ---: | ---: |"
     a(hdr)
     a(sep)
-    rows = ["PT"] + FILTERS + [m for m in ("bilateral_tuned", "gradient_tuned", "oidn", "oidn_aux") if has(m)]
+    rows = ["PT"] + FILTERS + [m for m in ("bilateral_tuned", "gradient_tuned", "oidn", "oidn_aux") if has(m)] + ["floor"]
     for spp in spps:
         for m in rows:
             line = "| %s | %s |" % ("spp=%d" % spp if m == "PT" else "", LABEL[m])
@@ -563,6 +570,10 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
                 p = PAPER_TABLE.get(s, {}).get(spp, {}).get(m, (None, None))
                 line += " %s | %s | %s | %s |" % (fmt(e["rms"]), fmt(p[0]), fmt(e["time"], 3), fmt(p[1], 0))
             a(line)
+    a("")
+    a("*floor*: the PT image's direct light (which none of the four filters touches) plus the reference's indirect"
+      " light, against the reference: the RMS a perfect indirect-only filter would still have. OIDN filters the"
+      " whole beauty and is not bound by it.")
     a("")
     if has("gradient_tuned"):
         a("Tuned rows: the best setting of the sweep below for that scene and spp (chosen against the same"
