@@ -755,6 +755,11 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
                 s.capitalize(), d[(s, "PT")], d[(s, "bilateral")], d[(s, "extbilateral")], d[(s, "trilateral")],
                 d[(s, "gradient")], "yes" if d[(s, "gradient")] < d[(s, "bilateral")] else "**no**"))
         a("")
+        a("`paper.filters_lower_rms` asserts the first four columns against PT; `paper.gradient_beats_bilateral.SCENE`"
+          " asserts the last. Where the last column says **no**, the paper's claim fails at this size and the test is"
+          " registered as an expected failure (`WILL_FAIL`, label `known_failure`, tests/paper/CMakeLists.txt): the"
+          " assertion is not weakened, CI stays green, and the test turns red if the claim starts to hold.")
+        a("")
 
     # pictures
     a("## Pictures")
