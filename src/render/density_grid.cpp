@@ -99,18 +99,6 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
     }
 }
 
-float DensityGrid::majorant(const nanovdb::Coord& cell_origin) const
-{
-    int index[3];
-    for (int a = 0; a < 3; ++a) {
-        index[a] = floor_div(cell_origin[a], kCellSize) - cell_min_[a];
-        if (index[a] < 0 || index[a] >= cell_count_[a])
-            return max_density_; // outside the table: fall back to the global bound
-    }
-    return majorants_[(size_t(index[2]) * cell_count_[1] + index[1]) * cell_count_[0] +
-                      index[0]];
-}
-
 openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,
                                           const std::string& grid_name)
 {

@@ -18,7 +18,8 @@ class DensityGrid {
 public:
     /// Majorant cells are aligned with NanoVDB leaf nodes (8^3 voxels), which
     /// NanoVDB's HDDA walks natively.
-    static constexpr int kCellSize = 8;
+    static constexpr int kCellLog2 = 3;
+    static constexpr int kCellSize = 1 << kCellLog2;
 
     /// Converts `grid`; throws std::runtime_error on a grid that cannot be
     /// rendered (empty, negative densities).
@@ -33,7 +34,19 @@ public:
 
     /// Upper bound of the trilinearly interpolated density anywhere in the
     /// cell whose origin (a multiple of kCellSize) is `cell_origin`.
-    float majorant(const nanovdb::Coord& cell_origin) const;
+    /// Inline: it runs once per majorant segment of every ray.
+    float majorant(const nanovdb::Coord& cell_origin) const
+    {
+        size_t index = 0;
+        for (int a = 2; a >= 0; --a) {
+            // Arithmetic shift = floor division, also for negative coordinates.
+            int i = (cell_origin[a] >> kCellLog2) - cell_min_[a];
+            if (i < 0 || i >= cell_count_[a])
+                return max_density_; // outside the table: the global bound
+            index = index * size_t(cell_count_[a]) + size_t(i);
+        }
+        return majorants_[index];
+    }
 
 private:
     void build_majorants(const openvdb::FloatGrid& grid);

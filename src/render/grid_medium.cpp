@@ -2,25 +2,26 @@
 
 namespace gk {
 
-bool GridMedium::Sampler::find_surface(const Ray& ray, float t0, float t1, float& t_hit,
-                                       Vec3& gradient)
+bool GridMedium::Sampler::Walk::find_surface(float t0, float t1, float& t_hit,
+                                             Vec3& gradient)
 {
-    const float threshold = m_.surface_density_;
-    IndexRay iray         = index_ray(ray, t0, t1);
-    if (!iray.clip(m_.grid_->index_bounds())) return false;
+    const GridMedium& m   = s_.m_;
+    const float threshold = m.surface_density_;
+    IndexRay iray(origin_, direction_, t0, t1);
+    if (!iray.clip(m.grid_->index_bounds())) return false;
     // Half a voxel in index space, expressed as world distance along the ray.
-    const float step = 0.5f / iray.dir().length();
+    const float step = 0.5f / direction_.length();
     bool found       = false;
     nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
     do {
-        if (m_.grid_->majorant(hdda.voxel()) < threshold) continue;
+        if (m.grid_->majorant(hdda.voxel()) < threshold) continue;
         float seg_end = hdda.next(), previous = hdda.time();
         for (float t = hdda.time(); t <= seg_end; t += step) {
-            if (density(ray.at(t)) >= threshold) {
+            if (density(t) >= threshold) {
                 float lo = previous, hi = t;
                 for (int i = 0; i < 8; ++i) {
-                    float mid                                     = 0.5f * (lo + hi);
-                    (density(ray.at(mid)) >= threshold ? hi : lo) = mid;
+                    float mid                             = 0.5f * (lo + hi);
+                    (density(mid) >= threshold ? hi : lo) = mid;
                 }
                 t_hit = hi;
                 found = true;
@@ -29,7 +30,7 @@ bool GridMedium::Sampler::find_surface(const Ray& ray, float t0, float t1, float
             previous = t;
         }
     } while (!found && hdda.step());
-    if (found) gradient = density_gradient(ray.at(t_hit));
+    if (found) gradient = s_.density_gradient(world_ray_.at(t_hit));
     return found;
 }
 

@@ -46,44 +46,19 @@ public:
             return m_.density_scale_ * density(p_world);
         }
 
-        /// Walks the majorant cells along the ray with NanoVDB's HDDA.
-        template <typename F>
-        bool for_each_majorant(const Ray& ray, float t0, float t1, F&& f)
-        {
-            IndexRay iray = index_ray(ray, t0, t1);
-            if (!iray.clip(m_.grid_->index_bounds())) return true;
-            nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
-            do {
-                float seg_begin = hdda.time(), seg_end = hdda.next();
-                float sigma_maj = m_.density_scale_ * m_.grid_->majorant(hdda.voxel());
-                if (seg_end > seg_begin &&
-                    !f(MajorantSegment{seg_begin, seg_end, sigma_maj}))
-                    return false;
-            } while (hdda.step());
-            return true;
-        }
-
-        /// Deterministic search for the first point with density >=
-        /// surface_density: skips cells whose majorant is below it, marches
-        /// the rest in half-voxel steps, then bisects the crossing.
-        bool find_surface(const Ray& ray, float t0, float t1, float& t_hit,
-                          Vec3& gradient);
+        class Walk;
+        /// Lookups along `ray`, mapped to index space once.
+        Walk along(const Ray& ray);
 
         /// World-space gradient: per-voxel central differences, trilinearly
         /// interpolated (paper section 2.3), then mapped to world space.
         Vec3 density_gradient(const Vec3& p_world);
 
     private:
-        using IndexRay = nanovdb::Ray<float>;
+        friend class Walk;
         static nanovdb::Vec3f to_nano(const Vec3& v)
         {
             return nanovdb::Vec3f(v.x, v.y, v.z);
-        }
-        IndexRay index_ray(const Ray& ray, float t0, float t1) const
-        {
-            const auto& g = m_.grid_->nano();
-            return IndexRay(g.worldToIndexF(to_nano(ray.origin)),
-                            g.worldToIndexDirF(to_nano(ray.direction)), t0, t1);
         }
         float central_difference(const nanovdb::Coord& ijk, int axis);
 
@@ -94,11 +69,59 @@ public:
     Sampler sampler() const { return Sampler(*this); }
 
 private:
+    using IndexRay = nanovdb::Ray<float>;
     std::shared_ptr<const DensityGrid> grid_;
     float density_scale_;
     RGB albedo_;
     HGPhaseFunction phase_;
     float surface_density_;
 };
+
+/// One ray in the grid's index space. The direction is left unnormalised so
+/// that the ray parameter stays the world distance.
+class GridMedium::Sampler::Walk {
+public:
+    Walk(Sampler& sampler, const Ray& ray)
+        : s_(sampler),
+          origin_(sampler.m_.grid_->nano().worldToIndexF(to_nano(ray.origin))),
+          direction_(sampler.m_.grid_->nano().worldToIndexDirF(to_nano(ray.direction))),
+          world_ray_(ray)
+    {
+    }
+
+    float density(float t) { return s_.trilinear_(origin_ + direction_ * t); }
+    float sigma_t(float t) { return s_.m_.density_scale_ * density(t); }
+
+    /// Walks the majorant cells along the ray with NanoVDB's HDDA.
+    template <typename F>
+    bool for_each_majorant(float t0, float t1, F&& f)
+    {
+        IndexRay iray(origin_, direction_, t0, t1);
+        if (!iray.clip(s_.m_.grid_->index_bounds())) return true;
+        nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
+        do {
+            float seg_begin = hdda.time(), seg_end = hdda.next();
+            float sigma_maj = s_.m_.density_scale_ * s_.m_.grid_->majorant(hdda.voxel());
+            if (seg_end > seg_begin && !f(MajorantSegment{seg_begin, seg_end, sigma_maj}))
+                return false;
+        } while (hdda.step());
+        return true;
+    }
+
+    /// Deterministic search for the first point with density >=
+    /// surface_density: skips cells whose majorant is below it, marches the
+    /// rest in half-voxel steps, then bisects the crossing.
+    bool find_surface(float t0, float t1, float& t_hit, Vec3& gradient);
+
+private:
+    Sampler& s_;
+    nanovdb::Vec3f origin_, direction_;
+    Ray world_ray_;
+};
+
+inline GridMedium::Sampler::Walk GridMedium::Sampler::along(const Ray& ray)
+{
+    return Walk(*this, ray);
+}
 
 } // namespace gk

@@ -24,30 +24,41 @@ public:
             return m_.box_.intersects(p) ? m_.sigma_t_ : 0.0f;
         }
 
-        template <typename F>
-        bool for_each_majorant(const Ray&, float t0, float t1, F&& f) const
-        {
-            return f(MajorantSegment{t0, t1, m_.sigma_t_});
-        }
+        /// Lookups along one ray. Callers only ask inside the box, where the
+        /// extinction is the constant.
+        class Walk {
+        public:
+            Walk(const HomogeneousMedium& m, const Ray& ray) : m_(m), ray_(ray) {}
+            float sigma_t(float) const { return m_.sigma_t_; }
 
-        /// The surface is the box boundary; the density gradient points
-        /// inwards through the face the ray enters.
-        bool find_surface(const Ray& ray, float t0, float t1, float& t,
-                          Vec3& gradient) const
-        {
-            if (m_.sigma_t_ <= 0) return false;
-            t           = t0;
-            Vec3 p      = ray.at(t0);
-            Vec3 center = m_.box_.center();
-            Vec3 half   = m_.box_.size() * 0.5f;
-            Vec3 rel    = (p - center) / half;
-            int axis    = 0;
-            for (int a = 1; a < 3; ++a)
-                if (std::abs(rel[a]) > std::abs(rel[axis])) axis = a;
-            gradient       = Vec3(0);
-            gradient[axis] = rel[axis] > 0 ? -1.0f : 1.0f;
-            return true;
-        }
+            template <typename F>
+            bool for_each_majorant(float t0, float t1, F&& f) const
+            {
+                return f(MajorantSegment{t0, t1, m_.sigma_t_});
+            }
+
+            /// The surface is the box boundary; the density gradient points
+            /// inwards through the face the ray enters.
+            bool find_surface(float t0, float, float& t, Vec3& gradient) const
+            {
+                if (m_.sigma_t_ <= 0) return false;
+                t           = t0;
+                Vec3 center = m_.box_.center();
+                Vec3 half   = m_.box_.size() * 0.5f;
+                Vec3 rel    = (ray_.at(t0) - center) / half;
+                int axis    = 0;
+                for (int a = 1; a < 3; ++a)
+                    if (std::abs(rel[a]) > std::abs(rel[axis])) axis = a;
+                gradient       = Vec3(0);
+                gradient[axis] = rel[axis] > 0 ? -1.0f : 1.0f;
+                return true;
+            }
+
+        private:
+            const HomogeneousMedium& m_;
+            Ray ray_;
+        };
+        Walk along(const Ray& ray) const { return Walk(m_, ray); }
 
     private:
         const HomogeneousMedium& m_;

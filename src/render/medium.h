@@ -7,11 +7,16 @@
 //   RGB albedo() const;                        sigma_s / sigma_t, RGB
 //   M::Sampler sampler() const;                per-thread lookup state with
 //     float sigma_t(const Vec3& p);            extinction at a world point
-//     template <class F> bool for_each_majorant(const Ray&, float t0, float t1, F&& f);
-//         calls f(MajorantSegment) front to back while f returns true;
-//         returns false when f stopped the walk
-//     bool find_surface(const Ray&, float t0, float t1, float& t, Vec3& gradient);
-//         first point where the density reaches the surface threshold
+//     M::Sampler::Walk along(const Ray&);      lookups along one ray, with
+//       float sigma_t(float t);                extinction at ray.at(t)
+//       template <class F> bool for_each_majorant(float t0, float t1, F&& f);
+//           calls f(MajorantSegment) front to back while f returns true;
+//           returns false when f stopped the walk
+//       bool find_surface(float t0, float t1, float& t, Vec3& gradient);
+//           first point where the density reaches the surface threshold
+//
+// The walk exists so that a grid maps the ray to index space once instead of
+// mapping every lookup point (the per-lookup map was ~5% of a render).
 //
 // Media are grey in extinction and RGB in albedo, so a single majorant serves
 // all three channels and the albedo is applied as path throughput.
@@ -34,11 +39,11 @@ struct MajorantSegment {
 /// (pbrt-v4's SampleT_maj). For each, calls `on_collision(t, sigma_t,
 /// sigma_maj)`; a false return stops the walk. Returns true when the ray
 /// reached t_end without being stopped.
-template <typename MediumSampler, typename OnCollision>
-bool sample_t_maj(MediumSampler& medium, const Ray& ray, float t_begin, float t_end,
-                  Rng& rng, OnCollision&& on_collision)
+template <typename RayWalk, typename OnCollision>
+bool sample_t_maj(RayWalk& walk, float t_begin, float t_end, Rng& rng,
+                  OnCollision&& on_collision)
 {
-    return medium.for_each_majorant(ray, t_begin, t_end, [&](const MajorantSegment& seg) {
+    return walk.for_each_majorant(t_begin, t_end, [&](const MajorantSegment& seg) {
         if (seg.sigma_maj <= 0) return true; // empty space: nothing can collide here
         float t = seg.t0;
         for (;;) {
@@ -46,18 +51,18 @@ bool sample_t_maj(MediumSampler& medium, const Ray& ray, float t_begin, float t_
             // 14% of the render in perf; 1 - u is exact for 24-bit uniforms.
             t -= OIIO::fast_log(1.0f - rng.uniform()) / seg.sigma_maj;
             if (t >= seg.t1) return true;
-            if (!on_collision(t, medium.sigma_t(ray.at(t)), seg.sigma_maj)) return false;
+            if (!on_collision(t, walk.sigma_t(t), seg.sigma_maj)) return false;
         }
     });
 }
 
 /// Delta tracking: distance to the first real collision, or false when the
 /// ray leaves [t_begin, t_end) first. Unbiased for any majorant >= sigma_t.
-template <typename MediumSampler>
-bool sample_free_flight(MediumSampler& medium, const Ray& ray, float t_begin, float t_end,
-                        Rng& rng, float& t_collision)
+template <typename RayWalk>
+bool sample_free_flight(RayWalk& walk, float t_begin, float t_end, Rng& rng,
+                        float& t_collision)
 {
-    bool escaped = sample_t_maj(medium, ray, t_begin, t_end, rng,
+    bool escaped = sample_t_maj(walk, t_begin, t_end, rng,
                                 [&](float t, float sigma_t, float sigma_maj) {
                                     if (rng.uniform() * sigma_maj < sigma_t) {
                                         t_collision = t;
@@ -70,23 +75,21 @@ bool sample_free_flight(MediumSampler& medium, const Ray& ray, float t_begin, fl
 
 /// Ratio tracking (Novak et al. 2014) with Russian roulette once the estimate
 /// is small, so long shadow rays through thick media end early but unbiased.
-template <typename MediumSampler>
-float ratio_tracking_transmittance(MediumSampler& medium, const Ray& ray, float t_begin,
-                                   float t_end, Rng& rng)
+template <typename RayWalk>
+float ratio_tracking_transmittance(RayWalk& walk, float t_begin, float t_end, Rng& rng)
 {
     float transmittance = 1;
-    sample_t_maj(medium, ray, t_begin, t_end, rng,
-                 [&](float, float sigma_t, float sigma_maj) {
-                     transmittance *= 1 - sigma_t / sigma_maj;
-                     if (transmittance < 0.1f) {
-                         if (rng.uniform() < 0.5f) {
-                             transmittance = 0;
-                             return false;
-                         }
-                         transmittance *= 2;
-                     }
-                     return true;
-                 });
+    sample_t_maj(walk, t_begin, t_end, rng, [&](float, float sigma_t, float sigma_maj) {
+        transmittance *= 1 - sigma_t / sigma_maj;
+        if (transmittance < 0.1f) {
+            if (rng.uniform() < 0.5f) {
+                transmittance = 0;
+                return false;
+            }
+            transmittance *= 2;
+        }
+        return true;
+    });
     return transmittance;
 }
 

@@ -60,7 +60,11 @@ public:
             beta *= medium_.albedo();
             Vec3 p  = ray.at(t_collision);
             Vec3 wo = -ray.direction;
-            contribution(depth, result) += beta * sample_emitters(p, wo, sampler, rng);
+            // At the depth limit no phase sample follows, so the environment
+            // sample must carry the whole estimate rather than its MIS share.
+            bool phase_sample_follows = depth < settings_.max_depth;
+            contribution(depth, result) +=
+                beta * sample_emitters(p, wo, phase_sample_follows, sampler, rng);
             if (should_terminate(depth, beta, rng)) return result;
             PhaseSample ps = medium_.phase().sample(wo, rng.uniform(), rng.uniform());
             // HG is sampled exactly, so f/pdf = 1 and beta is unchanged.
@@ -81,8 +85,8 @@ private:
     {
         float t0, t1;
         if (intersect_box(bounds_, ray, kInfty, t0, t1))
-            r.hit_surface =
-                sampler.find_surface(ray, t0, t1, r.surface_distance, r.surface_gradient);
+            r.hit_surface = sampler.along(ray).find_surface(t0, t1, r.surface_distance,
+                                                            r.surface_gradient);
         if (r.hit_surface) {
             float len          = r.surface_gradient.length();
             r.surface_gradient = len > 0 ? r.surface_gradient / len : Vec3(0);
@@ -95,7 +99,8 @@ private:
     {
         float t0, t1;
         if (!intersect_box(bounds_, ray, kInfty, t0, t1)) return false;
-        return sample_free_flight(sampler, ray, t0, t1, rng, t_collision);
+        auto walk = sampler.along(ray);
+        return sample_free_flight(walk, t0, t1, rng, t_collision);
     }
 
     float transmittance(const Vec3& p, const Vec3& w, Sampler& sampler, Rng& rng) const
@@ -103,7 +108,8 @@ private:
         Ray shadow{p, w};
         float t0, t1;
         if (!intersect_box(bounds_, shadow, kInfty, t0, t1)) return 1;
-        return ratio_tracking_transmittance(sampler, shadow, t0, t1, rng);
+        auto walk = sampler.along(shadow);
+        return ratio_tracking_transmittance(walk, t0, t1, rng);
     }
 
     // --- escape: the environment, MIS-weighted against emitter sampling ----
@@ -121,7 +127,8 @@ private:
     }
 
     // --- emitter sampling (next-event estimation) --------------------------
-    RGB sample_emitters(const Vec3& p, const Vec3& wo, Sampler& sampler, Rng& rng) const
+    RGB sample_emitters(const Vec3& p, const Vec3& wo, bool phase_sample_follows,
+                        Sampler& sampler, Rng& rng) const
     {
         const HGPhaseFunction& phase = medium_.phase();
         RGB radiance(0);
@@ -134,7 +141,9 @@ private:
         if (lights_.environment.present) {
             Vec3 wi      = sample_uniform_sphere(rng.uniform(), rng.uniform());
             float f      = phase.eval(wo, wi);
-            float weight = power_heuristic(kUniformSpherePdf, phase.pdf(wo, wi));
+            float weight = phase_sample_follows
+                               ? power_heuristic(kUniformSpherePdf, phase.pdf(wo, wi))
+                               : 1.0f;
             radiance +=
                 lights_.environment.radiance *
                 (f * weight / kUniformSpherePdf * transmittance(p, wi, sampler, rng));

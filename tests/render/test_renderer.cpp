@@ -62,6 +62,32 @@ TEST_CASE("beauty equals direct plus indirect in every pixel")
     REQUIRE(indirect_total > 0); // multiple scattering is present at all
 }
 
+TEST_CASE(
+    "max_depth 1 renders the same single scattering as the direct layer of a full render")
+{
+    // Both estimate light after exactly one scattering event; at the depth
+    // limit the environment sample must not keep only its MIS share (the
+    // Mitsuba cross-check found that bug: 1.8% too dark at max_depth 1).
+    SceneDesc d        = small_cloud(24, 64);
+    Film full          = render(make_scene(d), RenderOptions{0, false});
+    d.render.max_depth = 1;
+    d.render.seed      = 2;
+    Film single        = render(make_scene(d), RenderOptions{0, false});
+    for (int c = 0; c < 3; ++c) {
+        double single_mean = 0, direct_mean = 0, variance_sum = 0;
+        for (size_t p = 0; p < full.direct.size(); ++p) {
+            single_mean += single.rgba[4 * p + c];
+            direct_mean += full.direct[p][c];
+            variance_sum += single.variance[p][c];
+        }
+        double n = double(full.direct.size());
+        // The two estimators have similar variance; that of the direct layer
+        // is not stored, so count the single-scattering one twice.
+        double se = std::sqrt(2 * variance_sum) / n;
+        REQUIRE(single_mean / n == Approx(direct_mean / n).margin(4 * se));
+    }
+}
+
 TEST_CASE("mask, gradient and depth are set exactly where camera rays meet the medium")
 {
     Film film = render(make_scene(small_cloud(24, 4)), RenderOptions{0, false});

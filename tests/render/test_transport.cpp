@@ -15,9 +15,10 @@ double mean_ratio_tracking(Sampler& sampler, const Ray& ray, float t0, float t1,
                            double& std_error)
 {
     double sum = 0, sum2 = 0;
+    auto walk = sampler.along(ray);
     for (int i = 0; i < n; ++i) {
         Rng rng(7, uint64_t(i));
-        double t = ratio_tracking_transmittance(sampler, ray, t0, t1, rng);
+        double t = ratio_tracking_transmittance(walk, t0, t1, rng);
         sum += t;
         sum2 += t * t;
     }
@@ -48,7 +49,8 @@ TEST_CASE("delta tracking lets a ray escape with probability exp(-sigma_t d)")
     for (int i = 0; i < n; ++i) {
         Rng rng(3, uint64_t(i));
         float t;
-        escaped += !sample_free_flight(sampler, ray, 4.0f, 6.0f, rng, t);
+        auto walk = sampler.along(ray);
+        escaped += !sample_free_flight(walk, 4.0f, 6.0f, rng, t);
     }
     double p = std::exp(-0.8 * 2), se = std::sqrt(p * (1 - p) / n);
     REQUIRE(double(escaped) / n == Approx(p).margin(4 * se));
