@@ -84,6 +84,13 @@ def parse_rms(text):
     return v
 
 
+def indirect_rms(tools, img, layer, ref):
+    """Eq. 3 on the indirect light alone: img's LAYER (indirect or indirect_denoised) vs ref's indirect."""
+    ch = lambda l: "R=%s.R,G=%s.G,B=%s.B" % (l, l, l)
+    return parse_rms(tools.run([tools.denoise, "-q", str(img), "--ch", ch(layer), str(ref), "--ch", ch("indirect"),
+                                "--rmslab"]))[0]
+
+
 def modifiers(params):
     return ":".join("%s=%g" % kv for kv in params.items())
 
@@ -385,6 +392,7 @@ def main():
             txt = tools.run([tools.denoise, "-q", str(pt), "--ch", "R=direct.R,G=direct.G,B=direct.B", str(ref),
                              "--ch", "R=indirect.R,G=indirect.G,B=indirect.B", "--add", str(ref), "--rmslab"])
             res[scene][spp]["floor"] = {"rms": parse_rms(txt)[0], "time": None}
+            res[scene][spp]["PT"]["ind"] = indirect_rms(tools, pt, "indirect", ref)
     timings["renders (this run, cached ones excluded)"] = time.perf_counter() - t0
 
     # 2. the four filters with the paper's parameters
@@ -397,7 +405,8 @@ def main():
             for f in FILTERS:
                 out = work / ("%s_%d_%s.exr" % (scene, spp, f))
                 r, pipe, t = run_filter(tools, pt, ref, f, PAPER_PARAMS[f], out, args.reps, tin)
-                res[scene][spp][f] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": PAPER_PARAMS[f]}
+                res[scene][spp][f] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": PAPER_PARAMS[f],
+                                      "ind": indirect_rms(tools, out, "indirect_denoised", ref)}
                 log("%s %3d spp %-12s RMS %.3f  filter %.3f s, --denoise %.3f s" % (scene, spp, f, r, t, pipe))
     timings["four filters, paper parameters"] = time.perf_counter() - t0
 
@@ -444,7 +453,8 @@ def main():
                     out = work / ("%s_%d_%s_tuned.exr" % (scene, spp, f))
                     tin = work / ("%s_%d_mask1.exr" % (scene, spp))
                     r, pipe, t = run_filter(tools, pt, ref, f, best, out, args.reps, tin)
-                    res[scene][spp][f + "_tuned"] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": best}
+                    res[scene][spp][f + "_tuned"] = {"rms": r, "time": t, "pipe": pipe, "path": out, "params": best,
+                                                     "ind": indirect_rms(tools, out, "indirect_denoised", ref)}
                     log("%s %3d spp %s tuned %s RMS %.3f" % (scene, spp, f, modifiers(best), r))
         timings["parameter sweep"] = time.perf_counter() - t0
 
@@ -571,6 +581,19 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
                 line += " %s | %s | %s | %s |" % (fmt(e["rms"]), fmt(p[0]), fmt(e["time"], 3), fmt(p[1], 0))
             a(line)
     a("")
+    a("**The indirect light alone**, which is all the four filters change: eq. 3 between the filtered indirect"
+      " layer (`indirect_denoised`) and the reference's `indirect` (both converted to Lab on their own, so L* is"
+      " on the indirect light's scale). Proposed/Bilateral is the ratio of these.")
+    a("")
+    im = ["PT"] + FILTERS + [m for m in ("bilateral_tuned", "gradient_tuned") if has(m)]
+    a("| Scene | SPP | " + " | ".join(LABEL[m] for m in im) + " | Proposed/Bilateral |")
+    a("| --- | ---: |" + " ---: |" * (len(im) + 1))
+    for s in scenes:
+        for spp in spps:
+            e = res[s][spp]
+            a("| %s | %d | " % (s.capitalize(), spp) + " | ".join(fmt(e[m]["ind"], 3) for m in im) +
+              " | %.3f |" % (e["gradient"]["ind"] / e["bilateral"]["ind"]))
+    a("")
     a("*floor*: the PT image's direct light (which none of the four filters touches) plus the reference's indirect"
       " light, against the reference: the RMS a perfect indirect-only filter would still have. OIDN filters the"
       " whole beauty and is not bound by it.")
@@ -638,8 +661,12 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
       verdict(lambda s, p: all(R(s, p, f) < R(s, p, "PT") for f in FILTERS)) + ".")
     a("2. *The proposed filter removes more noise than the bilateral filter* (lower RMS, paper: all 6 cases): " +
       verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "bilateral")) + ".")
+    a("   On the indirect light alone (the table above), proposed < bilateral " +
+      verdict(lambda s, p: res[s][p]["gradient"]["ind"] < res[s][p]["bilateral"]["ind"]) + ".")
     a("3. *... and than the extended bilateral filter* (paper: all 6 cases): " +
       verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "extbilateral")) + ".")
+    a("   On the indirect light alone, proposed < ext-bilateral " +
+      verdict(lambda s, p: res[s][p]["gradient"]["ind"] < res[s][p]["extbilateral"]["ind"]) + ".")
     a("4. *The proposed filter is mostly better than the trilateral filter, a little worse in some cases* (paper:"
       " better on Smoke, worse on Cloud): proposed < trilateral " +
       verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "trilateral")) + ".")
