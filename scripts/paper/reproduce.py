@@ -299,7 +299,7 @@ def plot_rms(res, spps, scenes, methods, out, show_paper):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes), 4.5), squeeze=False)
+    fig, axes = plt.subplots(1, len(scenes), figsize=(6 * len(scenes) + 2.5, 4.5), squeeze=False)
     for ax, scene in zip(axes[0], scenes):
         for m in methods:
             ys = [res[scene][s].get(m, {}).get("rms") for s in spps]
@@ -314,17 +314,18 @@ def plot_rms(res, spps, scenes, methods, out, show_paper):
             ax.plot([], [], ls=":", color="grey", lw=1, label="paper's Table 1 (its own scenes)")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        from matplotlib.ticker import NullFormatter, ScalarFormatter
+        from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
         ax.set_xticks(spps)
         ax.set_xticklabels([str(s) for s in spps])
         ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
         ax.yaxis.set_major_formatter(ScalarFormatter())
-        ax.yaxis.set_minor_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("samples per pixel")
         ax.set_ylabel("RMS, eq. 3 (CIE Lab)")
         ax.set_title(scene.capitalize())
         ax.grid(True, which="both", alpha=0.3)
-    axes[0][-1].legend(fontsize=8)
+    axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     plt.close(fig)
@@ -687,6 +688,13 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
         a("8. *(not the paper's: next to OIDN)* the proposed filter beats OIDN on the beauty alone " +
           verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "oidn")) + ", and OIDN with albedo+normal " +
           verdict(lambda s, p: R(s, p, "gradient") < R(s, p, "oidn_aux")) + ".")
+    a("")
+    fr = [res[s][p]["floor"]["rms"] / res[s][p]["gradient"]["rms"] for s, p in cells]
+    a("Why the beauty ratios sit so close to 1 here: the direct light, which none of the four filters touches, and"
+      " the reference's own noise leave a floor under all four. floor / proposed RMS = %.2f–%.2f over the %d cases"
+      " (Table 1's *floor* row), so the filters only differ in the remainder; the paper's scenes, with PT RMS ~2×"
+      " ours at the same spp, were dominated by indirect noise. On the indirect light alone the differences are"
+      " larger (table under Table 1)." % (min(fr), max(fr), len(cells)))
     a("")
     a("The figures' qualitative claim (the proposed filter keeps detail better than ext-bilateral and"
       " trilateral) can be judged from the panels below; the crops are picked automatically from the gradient"
