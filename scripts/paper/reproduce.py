@@ -519,6 +519,8 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("")
     a("## Setup")
     a("")
+    renders = [info["refs"][s]["path"] for s in scenes] + [res[s][p]["PT"]["path"] for s in scenes for p in spps]
+    a("- Code: " + provenance(args.root.resolve(), renders))
     a("- Scenes: gkrender's built-in %s at %s (`testdata/*.json`)." % (" and ".join(s.capitalize() for s in scenes), args.res))
     a("- References: seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
       " `gkrender:render_time`, %d threads, `nice -n 19` on a 2-core machine shared with other engineers'"
@@ -835,6 +837,31 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
         total, total / 60, "" if total <= 1800 else ": **over budget**, see above for where the time goes"))
     a("")
     path.write_text("\n".join(L))
+
+
+def provenance(root, renders=()):
+    def git(*a):
+        p = subprocess.run(["git", "-C", str(root)] + list(a), capture_output=True, text=True)
+        return p.stdout.strip() if p.returncode == 0 else "?"
+    dirty = git("status", "--porcelain", "--", "src", "plugins", "include")
+    parts = ["commit %s%s" % (git("rev-parse", "--short", "HEAD"),
+                              " (with uncommitted changes under src/, plugins/ or include/)" if dirty else "")]
+    for b in ("gkrender", "gkdenoise"):
+        f = root / "build/bin" / b
+        parts.append("build/bin/%s built %s" % (b, time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(f.stat().st_mtime))))
+    plugins = sorted((root / "build/lib/gkdenoise/plugins").glob("*.so"), key=lambda f: f.stat().st_mtime)
+    if plugins:
+        parts.append("newest filter plugin built %s" % time.strftime("%Y-%m-%d %H:%M UTC",
+                                                                     time.gmtime(plugins[-1].stat().st_mtime)))
+    if renders:
+        newest = max(f.stat().st_mtime for f in renders)
+        oldest = min(f.stat().st_mtime for f in renders)
+        parts.append("the references and test images were written %s to %s%s" % (
+            time.strftime("%H:%M", time.gmtime(oldest)), time.strftime("%H:%M UTC", time.gmtime(newest)),
+            ", all before the current gkrender was built (they come from an earlier build)"
+            if newest < (root / "build/bin/gkrender").stat().st_mtime else ""))
+    return "; ".join(parts) + (". The reference cache is keyed by scene, size, spp and seed only: delete"
+                               " `out/paper-cache/` after changing the renderer.")
 
 
 def pyoidn_version():
