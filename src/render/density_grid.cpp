@@ -55,6 +55,7 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
         world_bounds_.extendBy(Vec3(w[0], w[1], w[2]));
     }
     build_majorants(grid);
+    build_minorants(grid);
 }
 
 void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
@@ -71,8 +72,8 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
         cell_min_[a]   = floor_div(lo[a], kCellSize);
         cell_count_[a] = floor_div(hi[a], kCellSize) - cell_min_[a] + 1;
     }
-    majorants_.assign(size_t(cell_count_[0]) * cell_count_[1] * cell_count_[2],
-                      std::max(0.0f, grid.background()));
+    cells_.assign(size_t(cell_count_[0]) * cell_count_[1] * cell_count_[2],
+                  CellBounds{0.0f, std::max(0.0f, grid.background())});
 
     // A trilinear sample inside cell [8c, 8c+8) reads voxels 8c .. 8c+8; with
     // one voxel more on the low side for rounding of the sample position, a
@@ -93,10 +94,37 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
             for (int y = c0[1]; y <= c1[1]; ++y)
                 for (int x = c0[0]; x <= c1[0]; ++x) {
                     float& m =
-                        majorants_[(size_t(z) * cell_count_[1] + y) * cell_count_[0] + x];
+                        cells_[(size_t(z) * cell_count_[1] + y) * cell_count_[0] + x]
+                            .majorant;
                     m = std::max(m, value);
                 }
     }
+}
+
+void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
+{
+    // The same support as the majorants, voxels 8c-1 .. 8c+8: trilinear
+    // interpolation is a convex combination of them, so their minimum bounds
+    // every lookup in the cell from below. Inactive voxels read as the
+    // background and so count too.
+    auto accessor = grid.getConstAccessor();
+    size_t index  = 0;
+    for (int cz = 0; cz < cell_count_[2]; ++cz)
+        for (int cy = 0; cy < cell_count_[1]; ++cy)
+            for (int cx = 0; cx < cell_count_[0]; ++cx, ++index) {
+                CellBounds& cell = cells_[index];
+                if (cell.majorant <= 0) continue;
+                openvdb::Coord origin((cx + cell_min_[0]) * kCellSize,
+                                      (cy + cell_min_[1]) * kCellSize,
+                                      (cz + cell_min_[2]) * kCellSize);
+                float lowest = cell.majorant;
+                for (int k = -1; k <= kCellSize && lowest > 0; ++k)
+                    for (int j = -1; j <= kCellSize; ++j)
+                        for (int i = -1; i <= kCellSize; ++i)
+                            lowest = std::min(
+                                lowest, accessor.getValue(origin.offsetBy(i, j, k)));
+                cell.minorant = std::max(0.0f, lowest);
+            }
 }
 
 openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,

@@ -1,5 +1,6 @@
 // A density grid for rendering: the OpenVDB grid converted to NanoVDB for fast
-// read-only lookups, plus a coarse grid of majorants for free-flight sampling.
+// read-only lookups, plus a coarse grid of density bounds per cell: majorants
+// for free-flight sampling, minorants for residual ratio tracking.
 #pragma once
 
 #include <memory>
@@ -32,24 +33,33 @@ public:
     const nanovdb::BBox<nanovdb::Vec3f>& index_bounds() const { return index_bounds_; }
     float max_density() const { return max_density_; }
 
-    /// Upper bound of the trilinearly interpolated density anywhere in the
-    /// cell whose origin (a multiple of kCellSize) is `cell_origin`.
-    /// Inline: it runs once per majorant segment of every ray.
-    float majorant(const nanovdb::Coord& cell_origin) const
+    /// Bounds of the trilinearly interpolated density anywhere in one cell.
+    struct CellBounds {
+        float minorant, majorant;
+    };
+
+    /// The bounds of the cell whose origin (a multiple of kCellSize) is
+    /// `cell_origin`. Inline: it runs once per segment of every ray.
+    CellBounds cell_bounds(const nanovdb::Coord& cell_origin) const
     {
         size_t index = 0;
         for (int a = 2; a >= 0; --a) {
             // Arithmetic shift = floor division, also for negative coordinates.
             int i = (cell_origin[a] >> kCellLog2) - cell_min_[a];
             if (i < 0 || i >= cell_count_[a])
-                return max_density_; // outside the table: the global bound
+                return {0.0f, max_density_}; // outside the table: global bounds
             index = index * size_t(cell_count_[a]) + size_t(i);
         }
-        return majorants_[index];
+        return cells_[index];
+    }
+    float majorant(const nanovdb::Coord& cell_origin) const
+    {
+        return cell_bounds(cell_origin).majorant;
     }
 
 private:
     void build_majorants(const openvdb::FloatGrid& grid);
+    void build_minorants(const openvdb::FloatGrid& grid);
 
     nanovdb::GridHandle<nanovdb::HostBuffer> handle_;
     const nanovdb::FloatGrid* nano_ = nullptr;
@@ -58,7 +68,7 @@ private:
     float max_density_ = 0;
     nanovdb::Coord cell_min_;   // first cell index
     nanovdb::Coord cell_count_; // cells per axis
-    std::vector<float> majorants_;
+    std::vector<CellBounds> cells_;
 };
 
 /// Reads grid `grid_name` from an OpenVDB file. Throws std::runtime_error with a

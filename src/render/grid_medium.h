@@ -101,9 +101,10 @@ public:
         nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
         do {
             float seg_begin = hdda.time(), seg_end = hdda.next();
-            float sigma_maj = s_.m_.density_scale_ * s_.m_.grid_->majorant(hdda.voxel());
-            if (seg_end > seg_begin && !f(MajorantSegment{seg_begin, seg_end, sigma_maj}))
-                return false;
+            DensityGrid::CellBounds cell = s_.m_.grid_->cell_bounds(hdda.voxel());
+            MajorantSegment seg{seg_begin, seg_end, s_.m_.density_scale_ * cell.majorant,
+                                s_.m_.density_scale_ * cell.minorant};
+            if (seg_end > seg_begin && !f(seg)) return false;
         } while (hdda.step());
         return true;
     }

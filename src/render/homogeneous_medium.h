@@ -34,7 +34,7 @@ public:
             template <typename F>
             bool for_each_majorant(float t0, float t1, F&& f) const
             {
-                return f(MajorantSegment{t0, t1, m_.sigma_t_});
+                return f(MajorantSegment{t0, t1, m_.sigma_t_, m_.sigma_t_});
             }
 
             /// The surface is the box boundary; the density gradient points

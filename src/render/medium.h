@@ -33,6 +33,7 @@ namespace gk {
 struct MajorantSegment {
     float t0, t1;    // world distances along the ray
     float sigma_maj; // upper bound of sigma_t on [t0, t1)
+    float sigma_min; // lower bound of sigma_t on [t0, t1)
 };
 
 /// Samples tentative collisions with rate sigma_maj along [t_begin, t_end)
@@ -73,22 +74,39 @@ bool sample_free_flight(RayWalk& walk, float t_begin, float t_end, Rng& rng,
     return !escaped;
 }
 
-/// Ratio tracking (Novak et al. 2014) with Russian roulette once the estimate
-/// is small, so long shadow rays through thick media end early but unbiased.
+/// Russian roulette on a transmittance estimate once it is small, so long
+/// shadow rays through thick media end early but unbiased. False: killed.
+inline bool transmittance_survives(float& transmittance, Rng& rng)
+{
+    if (transmittance >= 0.1f) return true;
+    if (rng.uniform() < 0.5f) {
+        transmittance = 0;
+        return false;
+    }
+    transmittance *= 2;
+    return true;
+}
+
+/// Residual ratio tracking (Novak et al. 2014): per segment, the minorant's
+/// part of the optical depth is integrated exactly, and ratio tracking runs
+/// only on the residual sigma_t - sigma_min against sigma_maj - sigma_min.
+/// In smooth, dense regions that cuts both the lookups and the variance; where
+/// sigma_min = 0 it is plain ratio tracking. Unbiased for any bounds that hold.
 template <typename RayWalk>
 float ratio_tracking_transmittance(RayWalk& walk, float t_begin, float t_end, Rng& rng)
 {
     float transmittance = 1;
-    sample_t_maj(walk, t_begin, t_end, rng, [&](float, float sigma_t, float sigma_maj) {
-        transmittance *= 1 - sigma_t / sigma_maj;
-        if (transmittance < 0.1f) {
-            if (rng.uniform() < 0.5f) {
-                transmittance = 0;
-                return false;
-            }
-            transmittance *= 2;
+    walk.for_each_majorant(t_begin, t_end, [&](const MajorantSegment& seg) {
+        transmittance *= OIIO::fast_exp(-seg.sigma_min * (seg.t1 - seg.t0));
+        if (!transmittance_survives(transmittance, rng)) return false;
+        const float sigma_residual = seg.sigma_maj - seg.sigma_min;
+        if (sigma_residual <= 0) return true; // exact: the cell is homogeneous
+        for (float t = seg.t0;;) {
+            t -= OIIO::fast_log(1.0f - rng.uniform()) / sigma_residual;
+            if (t >= seg.t1) return true;
+            transmittance *= 1 - (walk.sigma_t(t) - seg.sigma_min) / sigma_residual;
+            if (!transmittance_survives(transmittance, rng)) return false;
         }
-        return true;
     });
     return transmittance;
 }

@@ -138,13 +138,14 @@ TEST_CASE("ratio tracking agrees with brute-force dense marching on a real grid"
     }
 }
 
-TEST_CASE("grid majorants bound the interpolated density everywhere in their cell")
+TEST_CASE("grid cell bounds hold the interpolated density everywhere in their cell")
 {
-    auto grid = std::make_shared<DensityGrid>(*make_builtin_grid("smoke", 40));
+    auto grid = std::make_shared<DensityGrid>(*make_builtin_grid("cloud", 128));
     GridMedium medium(grid, 1.0f, RGB(1), 0, 0.1f);
     auto sampler = medium.sampler();
     Rng rng(5, 5);
-    const auto& ib = grid->index_bounds();
+    const auto& ib                   = grid->index_bounds();
+    int cells_with_positive_minorant = 0;
     for (int i = 0; i < 200000; ++i) {
         nanovdb::Vec3f p(ib.min()[0] + rng.uniform() * (ib.max()[0] - ib.min()[0]),
                          ib.min()[1] + rng.uniform() * (ib.max()[1] - ib.min()[1]),
@@ -152,8 +153,12 @@ TEST_CASE("grid majorants bound the interpolated density everywhere in their cel
         nanovdb::Vec3f w    = grid->nano().indexToWorldF(p);
         nanovdb::Coord cell = nanovdb::Coord::Floor(p) & ~(DensityGrid::kCellSize - 1);
         float density       = sampler.density(Vec3(w[0], w[1], w[2]));
-        if (density > grid->majorant(cell))
-            FAIL("density " << density << " exceeds majorant " << grid->majorant(cell));
+        DensityGrid::CellBounds bounds = grid->cell_bounds(cell);
+        if (density > bounds.majorant || density < bounds.minorant)
+            FAIL("density " << density << " outside [" << bounds.minorant << ", "
+                            << bounds.majorant << "]");
+        cells_with_positive_minorant += bounds.minorant > 0;
     }
-    SUCCEED("all samples bounded");
+    // The minorants are not all trivially zero, or residual tracking is moot.
+    REQUIRE(cells_with_positive_minorant > 0);
 }
