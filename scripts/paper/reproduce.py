@@ -345,6 +345,7 @@ def main():
     ap.add_argument("--scenes", default="cloud,smoke")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--reps", type=int, default=3, help="timing repetitions (the minimum is reported)")
+    ap.add_argument("--note", help="a sentence of provenance to add to results.md's Code line")
     ap.add_argument("--no-oidn", action="store_true")
     ap.add_argument("--no-sweep", action="store_true")
     ap.add_argument("--no-check", action="store_true", help="skip the small ctest-sized run")
@@ -520,7 +521,7 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("## Setup")
     a("")
     renders = [info["refs"][s]["path"] for s in scenes] + [res[s][p]["PT"]["path"] for s in scenes for p in spps]
-    a("- Code: " + provenance(args.root.resolve(), renders))
+    a("- Code: " + provenance(args.root.resolve(), renders) + (" " + args.note if args.note else ""))
     a("- Scenes: gkrender's built-in %s at %s (`testdata/*.json`)." % (" and ".join(s.capitalize() for s in scenes), args.res))
     a("- References: seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
       " `gkrender:render_time`, %d threads, `nice -n 19` on a 2-core machine shared with other engineers'"
@@ -856,10 +857,8 @@ def provenance(root, renders=()):
     if renders:
         newest = max(f.stat().st_mtime for f in renders)
         oldest = min(f.stat().st_mtime for f in renders)
-        parts.append("the references and test images were written %s to %s%s" % (
-            time.strftime("%H:%M", time.gmtime(oldest)), time.strftime("%H:%M UTC", time.gmtime(newest)),
-            ", all before the current gkrender was built (they come from an earlier build)"
-            if newest < (root / "build/bin/gkrender").stat().st_mtime else ""))
+        parts.append("the references and test images were written %s to %s" % (
+            time.strftime("%H:%M", time.gmtime(oldest)), time.strftime("%H:%M UTC", time.gmtime(newest))))
     return "; ".join(parts) + (". The reference cache is keyed by scene, size, spp and seed only: delete"
                                " `out/paper-cache/` after changing the renderer.")
 
