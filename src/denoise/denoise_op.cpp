@@ -150,19 +150,6 @@ void write_channels(ImageBuf& buf, ROI roi, const std::vector<int>& channels,
     }
 }
 
-// The plugins want unit vectors or zero; renders average unit vectors over a
-// pixel, which shortens them, and a zero-density pixel has none.
-void normalise_gradient(std::vector<float>& gradient)
-{
-    parallel_for(size_t(0), gradient.size() / 3, [&](size_t i) {
-        float* g    = &gradient[3 * i];
-        float len   = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-        bool usable = std::isfinite(len) && len > 0.0f;
-        for (int c = 0; c < 3; ++c)
-            g[c] = usable ? g[c] / len : 0.0f;
-    });
-}
-
 void sanitise_mask(std::vector<float>& mask)
 {
     for (float& m : mask)
@@ -284,42 +271,6 @@ bool find_layer(const ImageSpec& spec, const std::string& layer,
     return true;
 }
 
-NonFiniteReport repair_nonfinite(float* rgb, int width, int height, int xorigin,
-                                 int yorigin)
-{
-    auto finite = [&](int x, int y) {
-        const float* p = rgb + 3 * (size_t(y) * width + x);
-        return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
-    };
-    // Repairs go to a side list and are applied afterwards, so every mean
-    // reads original neighbours only.
-    NonFiniteReport report;
-    std::vector<std::pair<size_t, std::array<float, 3>>> repairs;
-    for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) {
-            if (finite(x, y)) continue;
-            if (report.count++ == 0) {
-                report.first_x = x + xorigin;
-                report.first_y = y + yorigin;
-            }
-            std::array<float, 3> sum = {0, 0, 0};
-            int n                    = 0;
-            for (int ny = std::max(0, y - 1); ny <= std::min(height - 1, y + 1); ++ny)
-                for (int nx = std::max(0, x - 1); nx <= std::min(width - 1, x + 1); ++nx)
-                    if (finite(nx, ny)) {
-                        for (int c = 0; c < 3; ++c)
-                            sum[c] += rgb[3 * (size_t(ny) * width + nx) + c];
-                        ++n;
-                    }
-            for (float& s : sum)
-                s = n ? s / n : 0.0f;
-            repairs.emplace_back(size_t(y) * width + x, sum);
-        }
-    for (const auto& [index, value] : repairs)
-        std::copy(value.begin(), value.end(), rgb + 3 * index);
-    return report;
-}
-
 bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, ROI roi,
              int nthreads)
 {
@@ -371,8 +322,7 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
                    "each replaced by the mean of its finite 3x3 neighbours (0 if "
                    "none) before filtering",
                    label, bad.count, params.layers.indirect, bad.first_x, bad.first_y));
-    sanitise_mask(mask);
-    normalise_gradient(gradient);
+    sanitise_mask(mask); // the plugin host normalises the gradient
     std::vector<float> lab = indirect;
     if (!rgb_to_lab(*params.color, space, xyz_space, lab.data(), planes.width,
                     planes.height, error))

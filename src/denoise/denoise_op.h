@@ -10,6 +10,7 @@
 #include <OpenImageIO/imagebuf.h>
 
 #include "denoise/color.h"
+#include "denoise/pixel_repair.h"
 #include "denoise/plugin_host.h"
 
 namespace gk {
@@ -52,18 +53,6 @@ bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DenoiseParams
 /// Convenience wrapper; check the result's has_error().
 OIIO::ImageBuf denoise(const OIIO::ImageBuf& src, const DenoiseParams& params,
                        OIIO::ROI roi = {}, int nthreads = 0);
-
-/// Where and how many non-finite pixels were repaired.
-struct NonFiniteReport {
-    long long count = 0;
-    int first_x = 0, first_y = 0; // image coordinates of the first one
-};
-
-/// Replaces each pixel of interleaved RGB that has a NaN or Inf component by
-/// the mean of its finite 3x3 neighbours (0 if it has none). Reads only the
-/// original values, so a repaired pixel never feeds another repair.
-NonFiniteReport repair_nonfinite(float* rgb, int width, int height, int xorigin = 0,
-                                 int yorigin = 0);
 
 /// Channel indices of `layer` ("" = unprefixed) named by `suffixes`, or, if
 /// the layer has exactly suffixes.size() channels of other names, those in

@@ -14,6 +14,7 @@
 #include <OpenImageIO/sysutil.h>
 
 #include "common/spelling.h"
+#include "denoise/pixel_repair.h"
 
 namespace gk {
 
@@ -171,51 +172,6 @@ std::string check_descriptor(const gkd_filter_plugin& d, const std::string& file
     return "";
 }
 
-/// Pixels with a NaN or Inf component take the mean of their finite 3x3
-/// neighbours (zero if none), so that one bad sample cannot spread
-/// through a window. Returns how many pixels were repaired.
-size_t repair_nonfinite(std::vector<float>& lab, int width, int height)
-{
-    auto finite = [&](size_t i) {
-        return std::isfinite(lab[3 * i]) && std::isfinite(lab[3 * i + 1]) &&
-               std::isfinite(lab[3 * i + 2]);
-    };
-    std::vector<size_t> bad;
-    for (size_t i = 0, n = size_t(width) * height; i < n; ++i)
-        if (!finite(i)) bad.push_back(i);
-    std::vector<float> replacement(3 * bad.size(), 0.0f);
-    for (size_t k = 0; k < bad.size(); ++k) {
-        const int x = int(bad[k] % width), y = int(bad[k] / width);
-        int count = 0;
-        for (int ny = std::max(0, y - 1); ny <= std::min(height - 1, y + 1); ++ny)
-            for (int nx = std::max(0, x - 1); nx <= std::min(width - 1, x + 1); ++nx) {
-                const size_t j = size_t(ny) * width + nx;
-                if (!finite(j)) continue;
-                for (int c = 0; c < 3; ++c)
-                    replacement[3 * k + c] += lab[3 * j + c];
-                ++count;
-            }
-        for (int c = 0; c < 3 && count; ++c)
-            replacement[3 * k + c] /= float(count);
-    }
-    for (size_t k = 0; k < bad.size(); ++k)
-        std::copy_n(&replacement[3 * k], 3, &lab[3 * bad[k]]);
-    return bad.size();
-}
-
-/// Unit vectors stay, anything else becomes unit length or, if it has
-/// no usable direction (zero, tiny, NaN, Inf), zero: the plugin contract.
-void normalise_gradients(std::vector<float>& g)
-{
-    for (size_t i = 0; i < g.size(); i += 3) {
-        const double len   = std::sqrt(double(g[i]) * g[i] + double(g[i + 1]) * g[i + 1] +
-                                       double(g[i + 2]) * g[i + 2]);
-        const double scale = (std::isfinite(len) && len > 1e-12) ? 1.0 / len : 0.0;
-        for (int c = 0; c < 3; ++c)
-            g[i + c] = float(g[i + c] * scale);
-    }
-}
-
 } // namespace
 
 FilterPlugin::~FilterPlugin()
@@ -280,11 +236,11 @@ bool FilterPlugin::run(int width, int height, const float* lab, const float* gra
     // The plugins are promised finite Lab values and unit-or-zero gradients.
     const size_t n = size_t(width) * height * 3;
     std::vector<float> repaired_lab(lab, lab + n);
-    repair_nonfinite(repaired_lab, width, height);
+    repair_nonfinite(repaired_lab.data(), width, height);
     std::vector<float> unit_gradient;
     if (d.needs_gradient) {
         unit_gradient.assign(gradient, gradient + n);
-        normalise_gradients(unit_gradient);
+        normalise_directions(unit_gradient.data(), size_t(width) * height);
     }
 
     char message[1024] = "";

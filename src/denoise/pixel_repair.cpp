@@ -1,0 +1,56 @@
+#include "denoise/pixel_repair.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+namespace gk {
+
+NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xorigin,
+                                 int yorigin)
+{
+    auto finite = [&](int x, int y) {
+        const float* p = pixels3 + 3 * (size_t(y) * width + x);
+        return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
+    };
+    NonFiniteReport report;
+    std::vector<std::pair<size_t, std::array<float, 3>>> repairs;
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            if (finite(x, y)) continue;
+            if (report.count++ == 0) {
+                report.first_x = x + xorigin;
+                report.first_y = y + yorigin;
+            }
+            std::array<float, 3> sum = {0, 0, 0};
+            int n                    = 0;
+            for (int ny = std::max(0, y - 1); ny <= std::min(height - 1, y + 1); ++ny)
+                for (int nx = std::max(0, x - 1); nx <= std::min(width - 1, x + 1); ++nx)
+                    if (finite(nx, ny)) {
+                        for (int c = 0; c < 3; ++c)
+                            sum[c] += pixels3[3 * (size_t(ny) * width + nx) + c];
+                        ++n;
+                    }
+            for (float& s : sum)
+                s = n ? s / n : 0.0f;
+            repairs.emplace_back(size_t(y) * width + x, sum);
+        }
+    for (const auto& [index, value] : repairs)
+        std::copy(value.begin(), value.end(), pixels3 + 3 * index);
+    return report;
+}
+
+void normalise_directions(float* v, size_t count)
+{
+    for (size_t i = 0; i < 3 * count; i += 3) {
+        const double len   = std::sqrt(double(v[i]) * v[i] + double(v[i + 1]) * v[i + 1] +
+                                       double(v[i + 2]) * v[i + 2]);
+        const double scale = (std::isfinite(len) && len > 1e-12) ? 1.0 / len : 0.0;
+        for (int c = 0; c < 3; ++c)
+            v[i + c] = float(v[i + c] * scale);
+    }
+}
+
+} // namespace gk

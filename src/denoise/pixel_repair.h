@@ -1,0 +1,29 @@
+// What the filter plugins are promised about their inputs (finite Lab values,
+// unit-or-zero gradients), made true in one place for the host and the
+// --denoise pipeline alike.
+#pragma once
+
+#include <cstddef>
+
+namespace gk {
+
+/// Where and how many non-finite pixels were repaired.
+struct NonFiniteReport {
+    long long count = 0;
+    int first_x = 0, first_y = 0; // image coordinates of the first one
+};
+
+/// Replaces each pixel of interleaved 3-channel data that has a NaN or Inf
+/// component by the mean of its finite 3x3 neighbours (0 if it has none), so
+/// one bad sample cannot spread through a filter window. Reads only the
+/// original values, so a repaired pixel never feeds another repair.
+/// `xorigin`, `yorigin` place the buffer in image coordinates for the report.
+NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xorigin = 0,
+                                 int yorigin = 0);
+
+/// Makes each of `count` interleaved 3-vectors unit length, or zero where it
+/// has no usable direction (zero, tiny, NaN, Inf). Renders average unit
+/// gradients over a pixel, which shortens them.
+void normalise_directions(float* vectors3, size_t count);
+
+} // namespace gk
