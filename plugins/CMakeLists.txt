@@ -1,12 +1,13 @@
 # Filter plugins: one MODULE per filter under plugins/NAME/, loaded by
 # src/denoise/plugin_host.cpp from ${GK_PLUGIN_SUBDIR}.
 #
-# Render farms mix CPU generations, so each plugin is built twice:
+# Render farms mix CPU generations, so each plugin is built several times:
 #   NAME.so             with the project's baseline -march=${GK_ISA};
-#   NAME.x86-64-v3.so   with -march=x86-64-v3 (AVX2, FMA, F16C),
-# and the host loads the variant only on a CPU that has AVX2 and FMA.
+#   NAME.x86-64-v3.so   with -march=x86-64-v3 (AVX2, FMA: 8-wide vectors);
+#   NAME.x86-64-v4.so   with -march=x86-64-v4 (AVX-512: 16-wide vectors),
+# and the host loads the best build the CPU runs ($GKDENOISE_ISA caps it).
 #
-# Why two modules rather than two object files in one: OIIO's simd.h and
+# Why separate modules rather than several object files in one: OIIO's simd.h and
 # fmath.h are inline header code. Compiled twice with different -march into
 # one binary, each inline function exists in two versions under one mangled
 # name, the linker keeps just one of them (the ODR says they are the same),
@@ -16,12 +17,16 @@
 set(GK_PLUGIN_OUTPUT_DIR ${PROJECT_BINARY_DIR}/${GK_PLUGIN_SUBDIR})
 add_custom_target(gk_filter_plugins)
 
-# The variant is pointless when the baseline is already v3 or better, and
-# harmful for "native" (the host would prefer the v3 build over it).
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT GK_ISA MATCHES "x86-64-v[34]|native")
-    set(GK_BUILD_V3_PLUGINS ON)
-else()
-    set(GK_BUILD_V3_PLUGINS OFF)
+# Variants above the baseline only: one at or below GK_ISA is pointless, and
+# with "native" harmful (the host would prefer it over the native build).
+set(GK_PLUGIN_VARIANTS "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT GK_ISA STREQUAL "native")
+    if(NOT GK_ISA MATCHES "x86-64-v[34]")
+        list(APPEND GK_PLUGIN_VARIANTS x86-64-v3)
+    endif()
+    if(NOT GK_ISA MATCHES "x86-64-v4")
+        list(APPEND GK_PLUGIN_VARIANTS x86-64-v4)
+    endif()
 endif()
 
 # One module file: no "lib" prefix, only the entry point exported.
@@ -45,12 +50,19 @@ function(gk_add_filter_module target output_name march)
     add_dependencies(gk_filter_plugins ${target})
 endfunction()
 
-# gk_add_filter_plugin(NAME SOURCES...): NAME.so, plus NAME.x86-64-v3.so.
+# gk_add_filter_plugin(NAME SOURCES...): NAME.so, plus NAME.<variant>.so each.
 function(gk_add_filter_plugin name)
     gk_add_filter_module(gk_filter_${name} ${name} "" ${ARGN})
-    if(GK_BUILD_V3_PLUGINS)
-        gk_add_filter_module(gk_filter_${name}_v3 ${name}.x86-64-v3 x86-64-v3 ${ARGN})
-    endif()
+    foreach(isa ${GK_PLUGIN_VARIANTS})
+        string(REPLACE "x86-64-" "" level ${isa})
+        gk_add_filter_module(gk_filter_${name}_${level} ${name}.${isa} ${isa} ${ARGN})
+        if(isa STREQUAL "x86-64-v4")
+            # GCC 12's own avx512fintrin.h trips -Wuninitialized on its
+            # _mm512_undefined_* idiom (GCC bug 105593), not on our code.
+            target_compile_options(gk_filter_${name}_${level} PRIVATE
+                                   -Wno-uninitialized -Wno-maybe-uninitialized)
+        endif()
+    endforeach()
 endfunction()
 
 gk_add_filter_plugin(bilateral bilateral/bilateral.cpp)

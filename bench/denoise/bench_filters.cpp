@@ -11,8 +11,7 @@
 // --plugin-dir DIR loads the plugins from DIR instead of the build's folder,
 // so that a saved copy of an earlier build can be timed in the same run.
 //
-// GKDENOISE_FORCE_BASELINE=1 makes the host load the x86-64 baseline build
-// of the plugins instead of the x86-64-v3 one.
+// GKDENOISE_ISA=x86-64 (or x86-64-v3) caps the plugin build the host loads.
 #include <algorithm>
 #include <chrono>
 #include <cmath>

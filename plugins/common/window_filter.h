@@ -29,8 +29,16 @@
 
 namespace gkf {
 
-using vfloat         = OIIO::simd::vfloat8;
-using vbool          = OIIO::simd::vbool8;
+// The widest vectors this module is compiled for: 16 lanes in the x86-64-v4
+// (AVX-512) build, 8 otherwise (AVX2 natively in the v3 build, emulated by
+// SSE pairs in the baseline).
+#if OIIO_SIMD_MAX_SIZE_BYTES >= 64
+using vfloat = OIIO::simd::vfloat16;
+using vbool  = OIIO::simd::vbool16;
+#else
+using vfloat = OIIO::simd::vfloat8;
+using vbool  = OIIO::simd::vbool8;
+#endif
 constexpr int kLanes = vfloat::elements;
 
 /// One float channel of a width x height image, row-major, with `pad` spare

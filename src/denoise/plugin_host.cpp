@@ -20,19 +20,31 @@ namespace gk {
 
 namespace {
 
-constexpr const char* kModuleSuffix  = ".so";
-constexpr const char* kVariantSuffix = ".x86-64-v3"; // before kModuleSuffix
+constexpr const char* kModuleSuffix = ".so";
 
-/// The plugins' x86-64-v3 build needs AVX2 and FMA (libgcc also checks that
-/// the OS saves the YMM state). GKDENOISE_FORCE_BASELINE=1 forces the
-/// baseline build, to measure or to rule the variant out.
-bool use_v3_variant()
+/// Builds of each plugin above the baseline, best first: NAME<suffix>.so.
+/// plugins/CMakeLists.txt makes them; the suffix is the -march they use.
+struct IsaVariant {
+    const char* suffix;
+    const char* cpu_level; // as __builtin_cpu_supports names it (GCC >= 12)
+};
+constexpr IsaVariant kIsaVariants[] = {{".x86-64-v4", "x86-64-v4"},
+                                       {".x86-64-v3", "x86-64-v3"}};
+constexpr size_t kNumVariants       = sizeof(kIsaVariants) / sizeof(kIsaVariants[0]);
+
+/// Whether this CPU (and OS: libgcc checks the saved register state) runs
+/// variant `v`, and $GKDENOISE_ISA (x86-64, x86-64-v3, ...) does not cap it
+/// lower: the cap measures or rules out a build.
+bool variant_usable(const IsaVariant& v)
 {
+    const char* cap = std::getenv("GKDENOISE_ISA");
+    // The level names sort in their order: "x86-64" < "x86-64-v3" < "x86-64-v4".
+    if (cap && *cap && std::string(cap) < v.cpu_level) return false;
 #if defined(__x86_64__) && defined(__GNUC__)
-    const char* force = std::getenv("GKDENOISE_FORCE_BASELINE");
-    if (force && *force && std::string(force) != "0") return false;
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (std::string(v.cpu_level) == "x86-64-v4")
+        return __builtin_cpu_supports("x86-64-v4");
+    return __builtin_cpu_supports("x86-64-v3");
 #else
     return false;
 #endif
@@ -49,12 +61,13 @@ std::string strip_suffix(const std::string& s, const std::string& suffix)
     return s.substr(0, s.size() - suffix.size());
 }
 
-/// The two builds of one plugin found in one directory.
+/// The builds of one plugin found in one directory.
 struct ModuleFiles {
-    std::string baseline, variant;
+    std::string baseline;
+    std::string variants[kNumVariants]; // as kIsaVariants
 };
 
-/// Collects NAME.so and NAME.x86-64-v3.so files in `dir`.
+/// Collects NAME.so and NAME.<variant>.so files in `dir`.
 void scan_directory(const std::string& dir, std::map<std::string, ModuleFiles>& found)
 {
     std::vector<std::string> entries;
@@ -64,8 +77,11 @@ void scan_directory(const std::string& dir, std::map<std::string, ModuleFiles>& 
         if (!ends_with(file, kModuleSuffix) || !OIIO::Filesystem::is_regular(path))
             continue;
         const std::string stem = strip_suffix(file, kModuleSuffix);
-        if (ends_with(stem, kVariantSuffix))
-            found[strip_suffix(stem, kVariantSuffix)].variant = path;
+        size_t v               = 0;
+        while (v < kNumVariants && !ends_with(stem, kIsaVariants[v].suffix))
+            ++v;
+        if (v < kNumVariants)
+            found[strip_suffix(stem, kIsaVariants[v].suffix)].variants[v] = path;
         else
             found[stem].baseline = path;
     }
@@ -311,13 +327,16 @@ std::vector<std::string> PluginRegistry::default_search_path()
 PluginRegistry::PluginRegistry(std::vector<std::string> search_path)
     : search_path_(std::move(search_path))
 {
-    const bool v3 = use_v3_variant();
+    bool usable[kNumVariants];
+    for (size_t v = 0; v < kNumVariants; ++v)
+        usable[v] = variant_usable(kIsaVariants[v]);
     for (const std::string& dir : search_path_) {
         std::map<std::string, ModuleFiles> found;
         scan_directory(dir, found);
         for (const auto& [name, files] : found) {
-            const std::string& chosen =
-                (v3 && !files.variant.empty()) ? files.variant : files.baseline;
+            std::string chosen = files.baseline;
+            for (size_t v = kNumVariants; v-- > 0;)
+                if (usable[v] && !files.variants[v].empty()) chosen = files.variants[v];
             if (!chosen.empty())
                 files_.emplace(name, chosen); // an earlier directory wins
         }

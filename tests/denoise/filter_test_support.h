@@ -13,28 +13,38 @@
 
 namespace gk::test {
 
-/// Which build of the plugins a registry picks.
-enum class Variant { Default, ForcedBaseline };
+/// Which build of the plugins a registry picks: the best the CPU runs, or
+/// one capped by $GKDENOISE_ISA.
+enum class Variant { Default, CappedV3, ForcedBaseline };
 
 inline const char* variant_name(Variant v)
 {
-    return v == Variant::Default ? "default (x86-64-v3 where the CPU has it)"
-                                 : "GKDENOISE_FORCE_BASELINE=1";
+    switch (v) {
+    case Variant::Default:
+        return "default (the best build the CPU runs)";
+    case Variant::CappedV3:
+        return "GKDENOISE_ISA=x86-64-v3";
+    default:
+        return "GKDENOISE_ISA=x86-64";
+    }
 }
 
 /// A registry over the build's plugin folder, one per variant, built once.
 inline const PluginRegistry& built_plugins(Variant variant = Variant::Default)
 {
-    auto make = [](bool force_baseline) {
-        if (force_baseline) setenv("GKDENOISE_FORCE_BASELINE", "1", 1);
+    auto make = [](const char* cap) {
+        if (cap) setenv("GKDENOISE_ISA", cap, 1);
         auto registry = std::make_unique<PluginRegistry>(
             std::vector<std::string>{GK_TEST_BUILT_PLUGIN_DIR});
-        unsetenv("GKDENOISE_FORCE_BASELINE");
+        unsetenv("GKDENOISE_ISA");
         return registry;
     };
-    static const auto with_variant = make(false);
-    static const auto baseline     = make(true);
-    return variant == Variant::Default ? *with_variant : *baseline;
+    static const auto best     = make(nullptr);
+    static const auto v3       = make("x86-64-v3");
+    static const auto baseline = make("x86-64");
+    return variant == Variant::Default    ? *best
+           : variant == Variant::CappedV3 ? *v3
+                                          : *baseline;
 }
 
 /// Interleaved Lab (and optionally gradient) image.

@@ -225,11 +225,11 @@ struct Case {
 // 140x12: a wide row, several blocks of each kind per row, a 4-pixel tail.
 const Case kCases[] = {{24, 20, 3}, {24, 20, 6}, {27, 19, 4}, {140, 12, 3}};
 
-/// Runs check(image, radius, variant) on every case, for both plugin builds.
+/// Runs check(image, radius, variant) on every case, for every plugin build.
 template <class Check>
 void for_each_case(unsigned seed, const Check& check)
 {
-    for (Variant variant : {Variant::Default, Variant::ForcedBaseline})
+    for (Variant variant : {Variant::Default, Variant::CappedV3, Variant::ForcedBaseline})
         for (const Case& c : kCases) {
             INFO(variant_name(variant) << ", radius " << c.radius);
             check(noisy_image(c.width, c.height, seed), c.radius, variant);

@@ -53,10 +53,13 @@ PluginRegistry registry_with_env_path(const std::string& value)
     return registry;
 }
 
-bool cpu_has_avx2_fma()
+/// The suffix of the best plugin build this CPU runs.
+std::string best_build_suffix()
 {
     __builtin_cpu_init();
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+    if (__builtin_cpu_supports("x86-64-v4")) return "/gradient.x86-64-v4.so";
+    if (__builtin_cpu_supports("x86-64-v3")) return "/gradient.x86-64-v3.so";
+    return "/gradient.so";
 }
 
 } // namespace
@@ -71,22 +74,22 @@ TEST_CASE("the registry finds the four filters in the build's plugin folder")
     }
 }
 
-TEST_CASE("the host loads the x86-64-v3 build only on a CPU with AVX2 and FMA")
+TEST_CASE("the host loads the best plugin build the CPU runs")
 {
-    const std::string path = load("gradient").path();
-    if (cpu_has_avx2_fma())
-        CHECK_THAT(path, EndsWith("/gradient.x86-64-v3.so"));
-    else
-        CHECK_THAT(path, EndsWith("/gradient.so"));
+    CHECK_THAT(load("gradient").path(), EndsWith(best_build_suffix()));
 }
 
-TEST_CASE("GKDENOISE_FORCE_BASELINE=1 makes the host load the baseline build")
+TEST_CASE("GKDENOISE_ISA caps the plugin build the host loads")
 {
     std::string error;
-    const FilterPlugin* plugin =
+    const FilterPlugin* baseline =
         built_plugins(Variant::ForcedBaseline).find("gradient", error);
-    REQUIRE(plugin);
-    CHECK_THAT(plugin->path(), EndsWith("/gradient.so"));
+    REQUIRE(baseline);
+    CHECK_THAT(baseline->path(), EndsWith("/gradient.so"));
+    const FilterPlugin* v3 = built_plugins(Variant::CappedV3).find("gradient", error);
+    REQUIRE(v3);
+    if (best_build_suffix() != "/gradient.so")
+        CHECK_THAT(v3->path(), EndsWith("/gradient.x86-64-v3.so"));
 }
 
 TEST_CASE("a plugin built out of tree loads through GKDENOISE_PLUGIN_PATH")
