@@ -62,9 +62,18 @@ def log(*a):
 
 
 class Tools:
-    def __init__(self, root, threads):
-        self.render = str(root / "build/bin/gkrender")
-        self.denoise = str(root / "build/bin/gkdenoise")
+    def __init__(self, root, threads, snapshot):
+        """Copies build/bin/{gkrender,gkdenoise}, the plugins and the OCIO config into snapshot/, in the
+        layout the binaries expect, so that a rebuild of build/ during the run cannot mix two builds."""
+        if snapshot.exists():
+            shutil.rmtree(snapshot)
+        for sub in ("lib/gkdenoise", "share/gkdenoise"):
+            shutil.copytree(root / "build" / sub, snapshot / sub, copy_function=shutil.copy2)
+        (snapshot / "bin").mkdir(parents=True)
+        for b in ("gkrender", "gkdenoise"):
+            shutil.copy2(root / "build/bin" / b, snapshot / "bin" / b)
+        self.render = str(snapshot / "bin/gkrender")
+        self.denoise = str(snapshot / "bin/gkdenoise")
         self.threads = threads
 
     def run(self, cmd):
@@ -366,7 +375,8 @@ def main():
         d.mkdir(parents=True, exist_ok=True)
     spps = [int(s) for s in args.spp.split(",")]
     scenes = args.scenes.split(",")
-    tools = Tools(root, args.threads)
+    prov = provenance(root)   # before the copy, so it describes what was copied
+    tools = Tools(root, args.threads, work / "tools")
     if "=" in args.ref_spp:
         ref_spp = {k: int(v) for k, v in (kv.split("=") for kv in args.ref_spp.split(","))}
     else:
@@ -375,7 +385,7 @@ def main():
     w, h = (int(v) for v in args.res.lower().split("x"))
     crop = max(16, w // 5)
     res = {s: {p: {} for p in spps} for s in scenes}
-    info = {"refs": {}, "pt_render": {}}
+    info = {"refs": {}, "pt_render": {}, "prov": prov}
     timings = {}
 
     # 1. references (cached) and test images
@@ -521,7 +531,11 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("## Setup")
     a("")
     renders = [info["refs"][s]["path"] for s in scenes] + [res[s][p]["PT"]["path"] for s in scenes for p in spps]
-    a("- Code: " + provenance(args.root.resolve(), renders) + (" " + args.note if args.note else ""))
+    newest = max(f.stat().st_mtime for f in renders)
+    oldest = min(f.stat().st_mtime for f in renders)
+    a("- Code: " + info["prov"] + " The references and test images were written %s to %s." % (
+        time.strftime("%H:%M", time.gmtime(oldest)), time.strftime("%H:%M UTC", time.gmtime(newest))) +
+      (" " + args.note if args.note else ""))
     a("- Scenes: gkrender's built-in %s at %s (`testdata/*.json`)." % (" and ".join(s.capitalize() for s in scenes), args.res))
     a("- References: seed %d, cached in `out/paper-cache/`. Render time (gkrender's own"
       " `gkrender:render_time`, %d threads, `nice -n 19` on a 2-core machine shared with other engineers'"
@@ -840,7 +854,7 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     path.write_text("\n".join(L))
 
 
-def provenance(root, renders=()):
+def provenance(root):
     def git(*a):
         p = subprocess.run(["git", "-C", str(root)] + list(a), capture_output=True, text=True)
         return p.stdout.strip() if p.returncode == 0 else "?"
@@ -849,16 +863,12 @@ def provenance(root, renders=()):
                               " (with uncommitted changes under src/, plugins/ or include/)" if dirty else "")]
     for b in ("gkrender", "gkdenoise"):
         f = root / "build/bin" / b
-        parts.append("build/bin/%s built %s" % (b, time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(f.stat().st_mtime))))
+        parts.append("build/bin/%s built %s (copied at the start of the run and used from the copy)" % (
+            b, time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(f.stat().st_mtime))))
     plugins = sorted((root / "build/lib/gkdenoise/plugins").glob("*.so"), key=lambda f: f.stat().st_mtime)
     if plugins:
         parts.append("newest filter plugin built %s" % time.strftime("%Y-%m-%d %H:%M UTC",
                                                                      time.gmtime(plugins[-1].stat().st_mtime)))
-    if renders:
-        newest = max(f.stat().st_mtime for f in renders)
-        oldest = min(f.stat().st_mtime for f in renders)
-        parts.append("the references and test images were written %s to %s" % (
-            time.strftime("%H:%M", time.gmtime(oldest)), time.strftime("%H:%M UTC", time.gmtime(newest))))
     return "; ".join(parts) + (". The reference cache is keyed by scene, size, spp and seed only: delete"
                                " `out/paper-cache/` after changing the renderer.")
 
