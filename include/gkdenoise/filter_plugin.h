@@ -29,13 +29,13 @@ typedef enum gkd_param_type {
 } gkd_param_type;
 
 typedef struct gkd_param_desc {
-    const char* name;       /* modifier name, e.g. "sigma_d" */
+    const char* name; /* modifier name, e.g. "sigma_d" */
     gkd_param_type type;
     double default_value;
-    double min_value;       /* inclusive unless min_exclusive */
-    double max_value;       /* inclusive */
-    int min_exclusive;      /* nonzero: value must be > min_value (sigmas) */
-    const char* help;       /* one line, printed by --help-filter */
+    double min_value;  /* inclusive unless min_exclusive */
+    double max_value;  /* inclusive */
+    int min_exclusive; /* nonzero: value must be > min_value (sigmas) */
+    const char* help;  /* one line, printed by --help-filter */
 } gkd_param_desc;
 
 /* One filtering job: a whole image, interleaved float planes, row-major,
@@ -54,14 +54,14 @@ typedef struct gkd_filter_job {
 } gkd_filter_job;
 
 typedef struct gkd_filter_plugin {
-    int api_version;         /* must equal GKD_FILTER_API_VERSION */
-    const char* name;        /* the name --denoise:filter= selects */
-    const char* summary;     /* one line for --list-filters */
-    const char* help;        /* paragraphs for --help-filter: method, units,
-                                border handling, reference */
+    int api_version;     /* must equal GKD_FILTER_API_VERSION */
+    const char* name;    /* the name --denoise:filter= selects */
+    const char* summary; /* one line for --list-filters */
+    const char* help;    /* paragraphs for --help-filter: method, units,
+                            border handling, reference */
     int num_params;
     const gkd_param_desc* params;
-    int needs_gradient;      /* nonzero: job.gradient is provided */
+    int needs_gradient; /* nonzero: job.gradient is provided */
     /* Returns 0 on success, nonzero after writing job->error. */
     int (*run)(const gkd_filter_job* job);
 } gkd_filter_plugin;
@@ -73,9 +73,9 @@ typedef const gkd_filter_plugin* (*gkd_filter_entry_fn)(void);
 #endif
 
 #if defined(__GNUC__)
-#    define GKD_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
+#define GKD_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
 #else
-#    define GKD_PLUGIN_EXPORT extern "C"
+#define GKD_PLUGIN_EXPORT extern "C"
 #endif
 
 #endif /* GKDENOISE_FILTER_PLUGIN_H */

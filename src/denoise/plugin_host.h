@@ -38,8 +38,8 @@ public:
 
 private:
     friend class PluginRegistry;
-    FilterPlugin() = default;
-    void* handle_ = nullptr;
+    FilterPlugin()                 = default;
+    void* handle_                  = nullptr;
     const gkd_filter_plugin* desc_ = nullptr;
     std::string name_, path_;
 };
@@ -66,8 +66,8 @@ public:
 
 private:
     std::vector<std::string> search_path_;
-    std::map<std::string, std::string> files_;  // name -> chosen module file
+    std::map<std::string, std::string> files_; // name -> chosen module file
     mutable std::map<std::string, std::unique_ptr<FilterPlugin>> loaded_;
 };
 
-}  // namespace gk
+} // namespace gk
