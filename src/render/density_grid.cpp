@@ -41,6 +41,7 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
     if (!nano_)
         throw std::runtime_error(
             format("grid '{}' did not convert to NanoVDB", grid.getName()));
+    world_to_index_ = WorldToIndex(nano_->map());
 
     // Trilinear lookups reach one voxel beyond the last active voxel.
     auto lo       = active.min().asVec3s() - openvdb::Vec3s(1);

@@ -3,6 +3,7 @@
 // for free-flight sampling, minorants for residual ratio tracking.
 #pragma once
 
+#include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +15,31 @@
 #include "geometry.h"
 
 namespace gk {
+
+/// A grid's world-to-index map, applied with plain multiply-adds: NanoVDB's
+/// Map::applyInverseMapF uses fmaf, which at the baseline ISA (no FMA) is a
+/// libm call, and every ray maps its origin and direction (3% of a render).
+class WorldToIndex {
+public:
+    WorldToIndex() = default;
+    explicit WorldToIndex(const nanovdb::Map& map)
+    {
+        std::copy(map.mInvMatF, map.mInvMatF + 9, inverse_);
+        translation_ = Vec3(map.mVecF[0], map.mVecF[1], map.mVecF[2]);
+    }
+    nanovdb::Vec3f direction(const Vec3& d) const
+    {
+        const float* m = inverse_;
+        return nanovdb::Vec3f(m[0] * d.x + m[1] * d.y + m[2] * d.z,
+                              m[3] * d.x + m[4] * d.y + m[5] * d.z,
+                              m[6] * d.x + m[7] * d.y + m[8] * d.z);
+    }
+    nanovdb::Vec3f point(const Vec3& p) const { return direction(p - translation_); }
+
+private:
+    float inverse_[9] = {};
+    Vec3 translation_{0};
+};
 
 class DensityGrid {
 public:
@@ -27,6 +53,7 @@ public:
     explicit DensityGrid(const openvdb::FloatGrid& grid);
 
     const nanovdb::FloatGrid& nano() const { return *nano_; }
+    const WorldToIndex& world_to_index() const { return world_to_index_; }
     /// World-space box that contains every point of non-zero density.
     const Box3& world_bounds() const { return world_bounds_; }
     /// Index-space box (voxel centres are at integers) of the same support.
@@ -42,16 +69,35 @@ public:
     /// `cell_origin`. Inline: it runs once per segment of every ray.
     CellBounds cell_bounds(const nanovdb::Coord& cell_origin) const
     {
-        size_t index = 0;
+        const int64_t index = cell_index(cell_origin);
+        // Outside the table: the global bounds.
+        return index < 0 ? CellBounds{0.0f, max_density_} : cells_[size_t(index)];
+    }
+
+    /// Cells are numbered x-fastest over a box that covers the support with
+    /// a voxel of slack. The index of the cell at `cell_origin`, or -1 when
+    /// it lies outside that box.
+    int64_t cell_index(const nanovdb::Coord& cell_origin) const
+    {
+        int64_t index = 0;
         for (int a = 2; a >= 0; --a) {
             // Arithmetic shift = floor division, also for negative coordinates.
             int i = (cell_origin[a] >> kCellLog2) - cell_min_[a];
-            if (i < 0 || i >= cell_count_[a])
-                return {0.0f, max_density_}; // outside the table: global bounds
-            index = index * size_t(cell_count_[a]) + size_t(i);
+            if (i < 0 || i >= cell_count_[a]) return -1;
+            index = index * cell_count_[a] + i;
         }
-        return cells_[index];
+        return index;
     }
+    size_t cell_count() const { return cells_.size(); }
+    /// The first voxel of cell number `index`.
+    nanovdb::Coord cell_origin(size_t index) const
+    {
+        const size_t nx = size_t(cell_count_[0]), ny = size_t(cell_count_[1]);
+        return nanovdb::Coord((int(index % nx) + cell_min_[0]) * kCellSize,
+                              (int(index / nx % ny) + cell_min_[1]) * kCellSize,
+                              (int(index / (nx * ny)) + cell_min_[2]) * kCellSize);
+    }
+    const CellBounds& cell_bounds(size_t index) const { return cells_[index]; }
     float majorant(const nanovdb::Coord& cell_origin) const
     {
         return cell_bounds(cell_origin).majorant;
@@ -63,6 +109,7 @@ private:
 
     nanovdb::GridHandle<nanovdb::HostBuffer> handle_;
     const nanovdb::FloatGrid* nano_ = nullptr;
+    WorldToIndex world_to_index_;
     Box3 world_bounds_;
     nanovdb::BBox<nanovdb::Vec3f> index_bounds_;
     float max_density_ = 0;

@@ -5,61 +5,84 @@ namespace gk {
 bool GridMedium::Sampler::Walk::find_surface(float t0, float t1, float& t_hit,
                                              Vec3& gradient)
 {
-    const GridMedium& m   = s_.m_;
-    const float threshold = m.surface_density_;
+    const GridMedium& m = s_.m_;
     IndexRay iray(origin_, direction_, t0, t1);
     if (!iray.clip(m.grid_->index_bounds())) return false;
-    // Half a voxel in index space, expressed as world distance along the ray.
-    const float step = 0.5f / direction_.length();
-    bool found       = false;
-    nanovdb::HDDA<IndexRay> hdda(iray, DensityGrid::kCellSize);
+    nanovdb::HDDA<IndexRay> cells(iray, DensityGrid::kCellSize);
     do {
-        if (m.grid_->majorant(hdda.voxel()) < threshold) continue;
-        float seg_end = hdda.next(), previous = hdda.time();
-        for (float t = hdda.time(); t <= seg_end; t += step) {
-            if (density(t) >= threshold) {
-                float lo = previous, hi = t;
-                for (int i = 0; i < 8; ++i) {
-                    float mid                             = 0.5f * (lo + hi);
-                    (density(mid) >= threshold ? hi : lo) = mid;
-                }
-                t_hit = hi;
-                found = true;
-                break;
-            }
-            previous = t;
+        const SurfaceMask::Cell* cell = m.surface_mask_->cell(cells.voxel());
+        if (cell && find_surface_in_cell(*cell, cells.time(), cells.next(), t_hit)) {
+            gradient = s_.density_gradient(world_ray_.at(t_hit));
+            return true;
         }
-    } while (!found && hdda.step());
-    if (found) gradient = s_.density_gradient(world_ray_.at(t_hit));
-    return found;
+    } while (cells.step());
+    return false;
 }
 
-float GridMedium::Sampler::central_difference(const nanovdb::Coord& ijk, int axis)
+bool GridMedium::Sampler::Walk::find_surface_in_cell(const SurfaceMask::Cell& cell,
+                                                     float t0, float t1, float& t_hit)
 {
-    nanovdb::Coord plus = ijk, minus = ijk;
-    plus[axis] += 1;
-    minus[axis] -= 1;
-    return 0.5f * (accessor_.getValue(plus) - accessor_.getValue(minus));
+    if (!(t1 > t0)) return false;
+    nanovdb::HDDA<IndexRay> voxels(IndexRay(origin_, direction_, t0, t1), 1);
+    do {
+        if (cell.test(voxels.voxel()) &&
+            find_surface_in_voxel(voxels.time(), voxels.next(), t_hit))
+            return true;
+    } while (voxels.step());
+    return false;
+}
+
+bool GridMedium::Sampler::Walk::find_surface_in_voxel(float t0, float t1, float& t_hit)
+{
+    const float threshold = s_.m_.surface_density_;
+    // Half a voxel in index space, expressed as world distance along the ray.
+    const float step = 0.5f / direction_.length();
+    float below      = t0; // the last point seen below the threshold
+    for (float t = t0;; t = std::min(t + step, t1)) {
+        if (density(t) >= threshold) {
+            float lo = below, hi = t;
+            for (int i = 0; i < 8; ++i) {
+                float mid                             = 0.5f * (lo + hi);
+                (density(mid) >= threshold ? hi : lo) = mid;
+            }
+            t_hit = hi;
+            return true;
+        }
+        if (t >= t1) return false;
+        below = t;
+    }
 }
 
 Vec3 GridMedium::Sampler::density_gradient(const Vec3& p_world)
 {
-    const auto& grid    = m_.grid_->nano();
-    nanovdb::Vec3f p    = grid.worldToIndexF(to_nano(p_world));
+    nanovdb::Vec3f p    = m_.grid_->world_to_index().point(p_world);
     nanovdb::Coord base = nanovdb::Coord::Floor(p);
     nanovdb::Vec3f frac = p - base.asVec3s();
+    // Central differences at the eight corners read the voxels base + (i, j, k)
+    // with i, j, k in -1..2 and at most one of them outside 0..1: each of
+    // those 32 is fetched once, into v[i + 1][j + 1][k + 1].
+    float v[4][4][4];
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k) {
+                const int outside = (i % 3 == 0) + (j % 3 == 0) + (k % 3 == 0);
+                if (outside <= 1)
+                    v[i][j][k] = trilinear_.voxel(base.offsetBy(i - 1, j - 1, k - 1));
+            }
     nanovdb::Vec3f index_grad(0.0f);
     for (int corner = 0; corner < 8; ++corner) {
-        nanovdb::Coord ijk =
-            base.offsetBy(corner & 1, (corner >> 1) & 1, (corner >> 2) & 1);
-        float weight = ((corner & 1) ? frac[0] : 1 - frac[0]) *
-                       ((corner & 2) ? frac[1] : 1 - frac[1]) *
-                       ((corner & 4) ? frac[2] : 1 - frac[2]);
-        for (int axis = 0; axis < 3; ++axis)
-            index_grad[axis] += weight * central_difference(ijk, axis);
+        const int i = 1 + (corner & 1), j = 1 + ((corner >> 1) & 1),
+                  k        = 1 + (corner >> 2);
+        const float weight = ((corner & 1) ? frac[0] : 1 - frac[0]) *
+                             ((corner & 2) ? frac[1] : 1 - frac[1]) *
+                             ((corner & 4) ? frac[2] : 1 - frac[2]);
+        index_grad += nanovdb::Vec3f(v[i + 1][j][k] - v[i - 1][j][k],
+                                     v[i][j + 1][k] - v[i][j - 1][k],
+                                     v[i][j][k + 1] - v[i][j][k - 1]) *
+                      (0.5f * weight);
     }
     // A gradient is a covector: it maps with the inverse-Jacobian transpose.
-    nanovdb::Vec3f world_grad = grid.map().applyIJTF(index_grad);
+    nanovdb::Vec3f world_grad = m_.grid_->nano().map().applyIJTF(index_grad);
     return Vec3(world_grad[0], world_grad[1], world_grad[2]);
 }
 

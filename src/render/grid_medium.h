@@ -5,10 +5,11 @@
 
 #include <nanovdb/util/HDDA.h>
 #include <nanovdb/util/Ray.h>
-#include <nanovdb/util/SampleFromVoxels.h>
 
 #include "density_grid.h"
 #include "medium.h"
+#include "surface_mask.h"
+#include "trilinear_sampler.h"
 
 namespace gk {
 
@@ -17,7 +18,8 @@ public:
     GridMedium(std::shared_ptr<const DensityGrid> grid, float density_scale,
                const RGB& albedo, float g, float surface_density)
         : grid_(std::move(grid)), density_scale_(density_scale), albedo_(albedo),
-          phase_(g), surface_density_(surface_density)
+          phase_(g), surface_density_(surface_density),
+          surface_mask_(std::make_shared<SurfaceMask>(*grid_, surface_density))
     {
     }
 
@@ -29,17 +31,11 @@ public:
 
     class Sampler {
     public:
-        explicit Sampler(const GridMedium& m)
-            : m_(m), accessor_(m.grid_->nano().getAccessor()), trilinear_(accessor_)
-        {
-        }
-        // The sampler keeps a reference to accessor_: never copy or move.
-        Sampler(const Sampler&)            = delete;
-        Sampler& operator=(const Sampler&) = delete;
+        explicit Sampler(const GridMedium& m) : m_(m), trilinear_(m.grid_->nano()) {}
 
         float density(const Vec3& p_world)
         {
-            return trilinear_(m_.grid_->nano().worldToIndexF(to_nano(p_world)));
+            return trilinear_(m_.grid_->world_to_index().point(p_world));
         }
         float sigma_t(const Vec3& p_world)
         {
@@ -56,15 +52,9 @@ public:
 
     private:
         friend class Walk;
-        static nanovdb::Vec3f to_nano(const Vec3& v)
-        {
-            return nanovdb::Vec3f(v.x, v.y, v.z);
-        }
-        float central_difference(const nanovdb::Coord& ijk, int axis);
 
         const GridMedium& m_;
-        nanovdb::FloatGrid::AccessorType accessor_;
-        nanovdb::SampleFromVoxels<nanovdb::FloatGrid::AccessorType, 1, true> trilinear_;
+        TrilinearSampler trilinear_;
     };
     Sampler sampler() const { return Sampler(*this); }
 
@@ -75,6 +65,7 @@ private:
     RGB albedo_;
     HGPhaseFunction phase_;
     float surface_density_;
+    std::shared_ptr<const SurfaceMask> surface_mask_;
 };
 
 /// One ray in the grid's index space. The direction is left unnormalised so
@@ -82,9 +73,8 @@ private:
 class GridMedium::Sampler::Walk {
 public:
     Walk(Sampler& sampler, const Ray& ray)
-        : s_(sampler),
-          origin_(sampler.m_.grid_->nano().worldToIndexF(to_nano(ray.origin))),
-          direction_(sampler.m_.grid_->nano().worldToIndexDirF(to_nano(ray.direction))),
+        : s_(sampler), origin_(sampler.m_.grid_->world_to_index().point(ray.origin)),
+          direction_(sampler.m_.grid_->world_to_index().direction(ray.direction)),
           world_ray_(ray)
     {
     }
@@ -110,11 +100,16 @@ public:
     }
 
     /// Deterministic search for the first point with density >=
-    /// surface_density: skips cells whose majorant is below it, marches the
-    /// rest in half-voxel steps, then bisects the crossing.
+    /// surface_density: walks the majorant cells, then the voxels of those
+    /// that can reach it, marches those voxels in half-voxel steps, and
+    /// bisects the crossing.
     bool find_surface(float t0, float t1, float& t_hit, Vec3& gradient);
 
 private:
+    bool find_surface_in_cell(const SurfaceMask::Cell& cell, float t0, float t1,
+                              float& t_hit);
+    bool find_surface_in_voxel(float t0, float t1, float& t_hit);
+
     Sampler& s_;
     nanovdb::Vec3f origin_, direction_;
     Ray world_ray_;

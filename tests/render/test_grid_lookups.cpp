@@ -1,0 +1,132 @@
+// The grid's lookup structures against naive references: the leaf-reading
+// trilinear sampler against NanoVDB's own, the surface mask against the
+// densities it summarises, and the surface probe against a fine march.
+#include <catch2/catch.hpp>
+
+#include "render/grid_medium.h"
+
+#include "render/rng.h"
+#include "test_scenes.h"
+#include <nanovdb/util/SampleFromVoxels.h> // needs NanoVDB.h first
+
+using namespace gk;
+
+namespace {
+
+std::shared_ptr<DensityGrid> cloud_grid(int resolution)
+{
+    return std::make_shared<DensityGrid>(*make_builtin_grid("cloud", resolution));
+}
+
+/// A uniform point in the grid's index bounds grown by `margin` voxels.
+nanovdb::Vec3f random_index_point(const DensityGrid& grid, Rng& rng, float margin)
+{
+    const auto& b = grid.index_bounds();
+    nanovdb::Vec3f p;
+    for (int a = 0; a < 3; ++a)
+        p[a] =
+            b.min()[a] - margin + rng.uniform() * (b.max()[a] - b.min()[a] + 2 * margin);
+    return p;
+}
+
+} // namespace
+
+TEST_CASE("the leaf-reading trilinear sampler equals NanoVDB's sampler bit for bit")
+{
+    auto grid = cloud_grid(64);
+    TrilinearSampler ours(grid->nano());
+    auto accessor = grid->nano().getAccessor();
+    nanovdb::SampleFromVoxels<nanovdb::FloatGrid::AccessorType, 1, false> reference(
+        accessor);
+    Rng rng(1, 2);
+    int across_leaves = 0, nonzero = 0;
+    for (int i = 0; i < 100000; ++i) {
+        // Half of the points snap to a leaf's last voxel, where the stencil
+        // spans two, four or eight leaves; the margin reaches the background.
+        nanovdb::Vec3f p = random_index_point(*grid, rng, 12);
+        if (i % 2)
+            for (int a = 0; a < 3; ++a)
+                if (rng.uniform() < 0.5f)
+                    p[a] = std::floor(p[a] / 8) * 8 + 7 + rng.uniform();
+        across_leaves += (int(std::floor(p[0])) & 7) == 7;
+        const float expected = reference(p), got = ours(p);
+        nonzero += expected > 0;
+        if (got != expected)
+            FAIL("at (" << p[0] << ", " << p[1] << ", " << p[2] << "): " << got << " vs "
+                        << expected);
+    }
+    REQUIRE(across_leaves > 10000);
+    REQUIRE(nonzero > 10000);
+}
+
+TEST_CASE("the surface mask flags every voxel where the density reaches the threshold")
+{
+    auto grid             = cloud_grid(64);
+    const float threshold = 0.1f;
+    SurfaceMask mask(*grid, threshold);
+    TrilinearSampler density(grid->nano());
+    Rng rng(3, 4);
+    int above = 0, skipped = 0;
+    for (int i = 0; i < 200000; ++i) {
+        nanovdb::Vec3f p = random_index_point(*grid, rng, 2);
+        nanovdb::Coord voxel(int(std::floor(p[0])), int(std::floor(p[1])),
+                             int(std::floor(p[2])));
+        const SurfaceMask::Cell* cell = mask.cell(voxel & ~(DensityGrid::kCellSize - 1));
+        const bool flagged            = cell && cell->test(voxel);
+        if (density(p) >= threshold) {
+            ++above;
+            if (!flagged)
+                FAIL("density " << density(p) << " >= threshold in an unflagged voxel");
+        }
+        skipped += !flagged;
+    }
+    REQUIRE(above > 1000);
+    // The mask must also rule voxels out, or it saves nothing.
+    REQUIRE(skipped > 50000);
+}
+
+TEST_CASE("the surface probe finds the crossing that a fine march finds")
+{
+    auto grid             = cloud_grid(64);
+    const float threshold = 0.1f;
+    GridMedium medium(grid, 1.0f, RGB(1), 0, threshold);
+    auto sampler = medium.sampler();
+    // World length of one voxel (the grid is uniformly scaled).
+    const nanovdb::Vec3f v = grid->nano().indexToWorldDirF(nanovdb::Vec3f(1, 0, 0));
+    const float voxel      = v.length();
+    Rng pick(5, 6);
+    int both_hit = 0, agree = 0, rays = 400;
+    for (int r = 0; r < rays; ++r) {
+        // Targets over the whole box, so that rays graze and miss the cloud too.
+        const Box3& box = medium.bounds();
+        Vec3 target     = box.min + (box.max - box.min) *
+                                    Vec3(pick.uniform(), pick.uniform(), pick.uniform());
+        Vec3 origin(-3 + 6 * pick.uniform(), 2 * pick.uniform() - 1, 3);
+        Ray ray{origin, (target - origin).normalized()};
+        float t0, t1;
+        if (!intersect_box(medium.bounds(), ray, kInfty, t0, t1)) continue;
+        // Reference: the first of steps of 1/40 voxel above the threshold.
+        float t_ref = -1;
+        for (float t = t0; t <= t1; t += voxel / 40)
+            if (sampler.density(ray.at(t)) >= threshold) {
+                t_ref = t;
+                break;
+            }
+        float t_hit = -1;
+        Vec3 gradient;
+        const bool hit = sampler.along(ray).find_surface(t0, t1, t_hit, gradient);
+        if (hit) REQUIRE(sampler.density(ray.at(t_hit)) >= threshold * 0.999f);
+        if (hit && t_ref >= 0) {
+            ++both_hit;
+            agree += std::abs(t_hit - t_ref) < voxel / 40 + 1e-4f;
+        } else {
+            // A miss on one side only is a feature thinner than half a voxel.
+            INFO("ray " << r << " probe " << hit << " reference " << (t_ref >= 0));
+            CHECK(hit == (t_ref >= 0));
+        }
+    }
+    REQUIRE(both_hit > 100);
+    // Where both find a crossing, they find the same one (to the reference's
+    // step) except where the probe steps over a sub-voxel feature.
+    REQUIRE(agree >= 0.95 * both_hit);
+}
