@@ -20,6 +20,14 @@ namespace {
 /// Reads one JSON object and remembers which keys were read, so that every
 /// key the file has but we never asked for is reported (Mitsuba's rule:
 /// an unreferenced property is an error, not silently ignored).
+/// Paths in a scene file are relative to the file.
+std::string relative_to_scene_file(const std::string& file, const std::string& path)
+{
+    const std::string dir = OIIO::Filesystem::parent_path(file);
+    return OIIO::Filesystem::path_is_absolute(path) || dir.empty() ? path
+                                                                   : dir + "/" + path;
+}
+
 class ObjectReader {
 public:
     ObjectReader(const json& object, std::string path, const std::string& file)
@@ -114,10 +122,7 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
         r.read("vdb", m.vdb_path);
         if (m.vdb_path.empty())
             r.fail("medium.vdb", "is required: the OpenVDB file with the density grid");
-        if (!OIIO::Filesystem::path_is_absolute(m.vdb_path))
-            m.vdb_path = OIIO::Filesystem::parent_path(file).empty()
-                             ? m.vdb_path
-                             : OIIO::Filesystem::parent_path(file) + "/" + m.vdb_path;
+        m.vdb_path = relative_to_scene_file(file, m.vdb_path);
         r.read("grid", m.grid);
     } else {
         Vec3 lo = m.bounds.min, hi = m.bounds.max;
@@ -136,6 +141,22 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
     r.read_rgb("albedo", m.albedo);
     r.read("g", m.g);
     r.read("surface_density", m.surface_density);
+}
+
+/// Constant environments add up; a map (times its "radiance" scale) must be
+/// the only environment, since it is importance-sampled on its own.
+void read_environment(ObjectReader& r, const std::string& path, const std::string& file,
+                      EnvironmentLight& env)
+{
+    RGB radiance(1);
+    r.read_rgb("radiance", radiance);
+    std::string map;
+    r.read("map", map);
+    if (env.present && (!map.empty() || !env.map_path.empty()))
+        r.fail(path, "only one environment light is allowed when one has a \"map\"");
+    if (!map.empty()) env.map_path = relative_to_scene_file(file, map);
+    env.radiance += radiance;
+    env.present = true;
 }
 
 void read_lights(const json& j, const std::string& file, Lights& lights)
@@ -157,10 +178,7 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
             light.direction.normalize();
             lights.directional.push_back(light);
         } else if (type == "environment") {
-            RGB radiance(1);
-            r.read_rgb("radiance", radiance);
-            lights.environment.radiance += radiance;
-            lights.environment.present = true;
+            read_environment(r, path, file, lights.environment);
         } else {
             r.fail(path + ".type",
                    format("'{}' is not a light type (directional, environment)", type));
@@ -279,8 +297,19 @@ Scene make_scene(const SceneDesc& desc)
             throw SceneError(e.what());
         }
     };
-    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(), desc.lights,
-                 desc.render};
+    Lights lights = desc.lights;
+    if (!lights.environment.map_path.empty() && !lights.environment.map) {
+        try {
+            lights.environment.map = std::make_shared<EnvironmentMap>(
+                EnvironmentMap::read(lights.environment.map_path));
+        } catch (const std::exception& e) {
+            throw SceneError(format("{}: 'lights': {} (\"map\" takes a lat-long image, "
+                                    "e.g. an EXR)",
+                                    desc.name, e.what()));
+        }
+    }
+    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(),
+                 std::move(lights), desc.render};
 }
 
 } // namespace gk

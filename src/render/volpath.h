@@ -26,6 +26,10 @@ struct PathSettings {
     int max_depth           = 1000; // maximum number of scattering events
     bool background_visible = true;
     int rr_start_depth      = 3; // Russian roulette from this many scatterings
+    /// False: the environment is found by phase sampling alone, with no
+    /// emitter samples. Noisier, and it drops the environment at a vertex
+    /// where max_depth stops the path; the reference that tests the MIS pair.
+    bool environment_nee = true;
 };
 
 template <typename MediumT>
@@ -49,7 +53,7 @@ public:
         for (;;) {
             float t_collision;
             if (!sample_free_flight_in_bounds(ray, sampler, rng, t_collision)) {
-                add_escaped(depth, beta, last_phase_pdf, result);
+                add_escaped(ray.direction, depth, beta, last_phase_pdf, result);
                 return result;
             }
             if (depth == 0) {
@@ -113,17 +117,19 @@ private:
     }
 
     // --- escape: the environment, MIS-weighted against emitter sampling ----
-    void add_escaped(int depth, const RGB& beta, float phase_pdf,
+    void add_escaped(const Vec3& w, int depth, const RGB& beta, float phase_pdf,
                      CameraSampleResult& r) const
     {
-        if (!lights_.environment.present) return;
+        const EnvironmentLight& env = lights_.environment;
+        if (!env.present) return;
         if (depth == 0) {
             r.escaped_to_background = true;
-            if (settings_.background_visible) r.direct += lights_.environment.radiance;
+            if (settings_.background_visible) r.direct += env.eval(w);
             return;
         }
-        float weight = power_heuristic(phase_pdf, kUniformSpherePdf);
-        contribution(depth, r) += beta * lights_.environment.radiance * weight;
+        float weight =
+            settings_.environment_nee ? power_heuristic(phase_pdf, env.pdf(w)) : 1.0f;
+        contribution(depth, r) += beta * env.eval(w) * weight;
     }
 
     // --- emitter sampling (next-event estimation) --------------------------
@@ -138,15 +144,19 @@ private:
             if (f > 0)
                 radiance += light.irradiance * (f * transmittance(p, wi, sampler, rng));
         }
-        if (lights_.environment.present) {
-            Vec3 wi      = sample_uniform_sphere(rng.uniform(), rng.uniform());
-            float f      = phase.eval(wo, wi);
-            float weight = phase_sample_follows
-                               ? power_heuristic(kUniformSpherePdf, phase.pdf(wo, wi))
-                               : 1.0f;
-            radiance +=
-                lights_.environment.radiance *
-                (f * weight / kUniformSpherePdf * transmittance(p, wi, sampler, rng));
+        const EnvironmentLight& env = lights_.environment;
+        if (env.present && settings_.environment_nee) {
+            float u1 = rng.uniform(), u2 = rng.uniform();
+            EnvironmentMap::Sample s = env.sample(u1, u2);
+            if (s.pdf > 0) {
+                float f      = phase.eval(wo, s.direction);
+                float weight = phase_sample_follows
+                                   ? power_heuristic(s.pdf, phase.pdf(wo, s.direction))
+                                   : 1.0f;
+                radiance +=
+                    env.eval(s.direction) *
+                    (f * weight / s.pdf * transmittance(p, s.direction, sampler, rng));
+            }
         }
         return radiance;
     }

@@ -28,7 +28,8 @@ Usage: gkrender [--scene cloud|smoke|FILE.json] -o OUT.exr [options]
 
 Renders one participating medium (delta tracking against a DDA-walked
 majorant grid, ratio-tracked shadow rays, next-event estimation to every
-light, MIS with phase sampling for the environment) and writes one
+light, MIS with phase sampling for the environment, which is a constant or
+a lat-long EXR map set in the scene file) and writes one
 multi-layer EXR with the AOVs the denoiser reads:
   R,G,B,A  direct.*  indirect.*  mask.Y  gradient.XYZ  depth.Z
   variance.RGB  indirect_variance.RGB          (see docs/aovs.md)

@@ -1,6 +1,8 @@
 // Small scenes shared by the renderer tests.
 #pragma once
 
+#include <catch2/catch.hpp>
+
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
 
@@ -44,6 +46,19 @@ inline openvdb::FloatGrid::Ptr constant_cube_grid(int lo, int hi, float voxel,
     grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
     grid->fill(openvdb::CoordBBox(openvdb::Coord(lo), openvdb::Coord(hi)), value, true);
     return grid;
+}
+
+/// Two renders of the same expectation agree in every pixel and channel to
+/// within 5 standard errors of their difference.
+inline void require_films_agree(const Film& a, const Film& b)
+{
+    REQUIRE(a.variance.size() == b.variance.size());
+    for (size_t p = 0; p < a.variance.size(); ++p)
+        for (int c = 0; c < 3; ++c) {
+            double se = std::sqrt(a.variance[p][c] + b.variance[p][c]);
+            INFO("pixel " << p << " channel " << c);
+            REQUIRE(std::abs(a.rgba[4 * p + c] - b.rgba[4 * p + c]) <= 5 * se + 1e-4);
+        }
 }
 
 inline double film_mean(const std::vector<float>& rgba, int channel)

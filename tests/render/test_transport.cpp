@@ -107,11 +107,7 @@ TEST_CASE("a constant-density VDB renders like the equivalent homogeneous box")
     box_scene.medium.bounds     = Box3(Vec3(-32.5f * voxel), Vec3(31.5f * voxel));
     Film a                      = render(make_scene(grid_scene), RenderOptions{0, false});
     Film b                      = render(make_scene(box_scene), RenderOptions{0, false});
-    for (size_t p = 0; p < a.variance.size(); ++p)
-        for (int c = 0; c < 3; ++c) {
-            double se = std::sqrt(a.variance[p][c] + b.variance[p][c]);
-            REQUIRE(std::abs(a.rgba[4 * p + c] - b.rgba[4 * p + c]) <= 5 * se + 1e-4);
-        }
+    require_films_agree(a, b);
 }
 
 TEST_CASE("ratio tracking agrees with brute-force dense marching on a real grid")

@@ -1,0 +1,133 @@
+#include "environment_map.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <OpenImageIO/imageio.h>
+#include <OpenImageIO/strutil.h>
+
+namespace gk {
+
+using OIIO::Strutil::fmt::format;
+
+namespace {
+
+float mean_rgb(const RGB& c)
+{
+    return (c.x + c.y + c.z) / 3;
+}
+
+} // namespace
+
+EnvironmentMap::EnvironmentMap(int width, int height, std::vector<RGB> texels)
+    : width_(width), height_(height), texels_(std::move(texels))
+{
+    if (width < 1 || height < 1 || texels_.size() != size_t(width) * size_t(height))
+        throw std::invalid_argument(
+            format("environment map: {} texels do not make a {}x{} image", texels_.size(),
+                   width, height));
+    for (size_t i = 0; i < texels_.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            if (!(texels_[i][c] >= 0 && std::isfinite(texels_[i][c])))
+                throw std::invalid_argument(format(
+                    "environment map: pixel ({}, {}) channel {} is {}; radiance must be "
+                    "finite and >= 0",
+                    i % size_t(width), i / size_t(width), c, texels_[i][c]));
+
+    row_cos_theta_.resize(size_t(height) + 1);
+    for (int y = 0; y <= height; ++y)
+        row_cos_theta_[size_t(y)] = std::cos(kPi * float(y) / float(height));
+    std::vector<double> row_weights(static_cast<size_t>(height));
+    columns_.reserve(size_t(height));
+    double total = 0;
+    for (int y = 0; y < height; ++y) {
+        const double solid_angle =
+            2 * double(kPi) / width *
+            (double(row_cos_theta_[size_t(y)]) - row_cos_theta_[size_t(y) + 1]);
+        std::vector<double> weights(static_cast<size_t>(width));
+        for (int x = 0; x < width; ++x)
+            weights[size_t(x)] =
+                mean_rgb(texels_[size_t(y) * size_t(width) + size_t(x)]) * solid_angle;
+        columns_.emplace_back(weights);
+        row_weights[size_t(y)] = columns_.back().total();
+        total += row_weights[size_t(y)];
+    }
+    rows_ = DiscreteDistribution(row_weights);
+    // A texel's pdf over the sphere is its probability over its solid angle:
+    // mean RGB / total.
+    weight_per_pdf_ = total > 0 ? 1 / total : 0;
+}
+
+EnvironmentMap EnvironmentMap::read(const std::string& path)
+{
+    auto in = OIIO::ImageInput::open(path);
+    if (!in)
+        throw std::runtime_error(
+            format("cannot read environment map '{}': {}", path, OIIO::geterror()));
+    const OIIO::ImageSpec& spec = in->spec();
+    const int channels          = std::min(spec.nchannels, 3);
+    std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) *
+                              size_t(channels));
+    if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
+        throw std::runtime_error(
+            format("cannot read environment map '{}': {}", path, in->geterror()));
+    std::vector<RGB> texels(size_t(spec.width) * size_t(spec.height));
+    for (size_t i = 0; i < texels.size(); ++i) {
+        const float* p = &pixels[i * size_t(channels)];
+        texels[i]      = channels == 3 ? RGB(p[0], p[1], p[2]) : RGB(p[0]);
+    }
+    try {
+        return EnvironmentMap(spec.width, spec.height, std::move(texels));
+    } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(format("'{}': {}", path, e.what()));
+    }
+}
+
+Vec3 EnvironmentMap::direction(float u, float v)
+{
+    const float phi = 2 * kPi * u, theta = kPi * v;
+    const float sin_theta = std::sin(theta);
+    return Vec3(sin_theta * std::sin(phi), std::cos(theta), -sin_theta * std::cos(phi));
+}
+
+size_t EnvironmentMap::texel_index(const Vec3& w) const
+{
+    float u = std::atan2(w.x, -w.z) * (0.5f / kPi);
+    if (u < 0) u += 1;
+    const float v = std::acos(std::clamp(w.y, -1.0f, 1.0f)) * (1 / kPi);
+    const int x   = std::min(int(u * float(width_)), width_ - 1);
+    const int y   = std::min(int(v * float(height_)), height_ - 1);
+    return size_t(y) * size_t(width_) + size_t(x);
+}
+
+float EnvironmentMap::texel_pdf(size_t index) const
+{
+    return float(mean_rgb(texels_[index]) * weight_per_pdf_);
+}
+
+float EnvironmentMap::pdf(const Vec3& w) const
+{
+    return texel_pdf(texel_index(w));
+}
+
+EnvironmentMap::Sample EnvironmentMap::sample(float u1, float u2) const
+{
+    if (weight_per_pdf_ <= 0) return {};
+    double v_within, u_within;
+    const size_t y = rows_.sample(u1, v_within);
+    const size_t x = columns_[y].sample(u2, u_within);
+    // Uniform over the texel's patch of the sphere: uniform in phi and in
+    // cos(theta) between the row's edges.
+    const float top = row_cos_theta_[y], bottom = row_cos_theta_[y + 1];
+    const float cos_theta = top + float(v_within) * (bottom - top);
+    const float sin_theta = std::sqrt(std::max(0.0f, 1 - cos_theta * cos_theta));
+    const float phi       = 2 * kPi * (float(x) + float(u_within)) / float(width_);
+    Sample s;
+    s.direction = Vec3(sin_theta * std::sin(phi), cos_theta, -sin_theta * std::cos(phi));
+    // The pdf of the texel the direction maps to, so that the estimate and
+    // the MIS weights of phase-sampled escapes agree at texel borders.
+    s.pdf = pdf(s.direction);
+    return s;
+}
+
+} // namespace gk
