@@ -82,8 +82,9 @@ public:
         int64_t index = 0;
         for (int a = 2; a >= 0; --a) {
             // Arithmetic shift = floor division, also for negative coordinates.
-            int i = (cell_origin[a] >> kCellLog2) - cell_min_[a];
-            if (i < 0 || i >= cell_count_[a]) return -1;
+            // One unsigned compare tests both ends.
+            const int i = (cell_origin[a] >> kCellLog2) - cell_min_[a];
+            if (unsigned(i) >= unsigned(cell_count_[a])) return -1;
             index = index * cell_count_[a] + i;
         }
         return index;

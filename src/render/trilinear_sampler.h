@@ -91,12 +91,21 @@ private:
     // leaves and evict its cached leaf at nearly every corner.
     void fetch_stencil_across_leaves(const nanovdb::Coord& ijk, int crossing)
     {
+        // Per axis, the offset in a leaf's value array of the stencil's two
+        // planes (the second wraps into the next leaf where it crosses).
+        constexpr int log2    = Leaf::LOG2DIM;
+        const uint32_t x[2]   = {uint32_t(ijk[0] & kLeafMask) << 2 * log2,
+                                 uint32_t((ijk[0] + 1) & kLeafMask) << 2 * log2};
+        const uint32_t y[2]   = {uint32_t(ijk[1] & kLeafMask) << log2,
+                                 uint32_t((ijk[1] + 1) & kLeafMask) << log2};
+        const uint32_t z[2]   = {uint32_t(ijk[2] & kLeafMask),
+                                 uint32_t((ijk[2] + 1) & kLeafMask)};
         const Leaf* leaves[8] = {}; // by the corner's crossing bits
         for (int c = 0; c < 8; ++c) {
-            const nanovdb::Coord q = corner(ijk, c);
-            if ((c & ~crossing) == 0) leaves[c] = accessor_.probeLeaf(q);
+            if ((c & ~crossing) == 0) leaves[c] = accessor_.probeLeaf(corner(ijk, c));
             const Leaf* leaf = leaves[c & crossing];
-            v_[c]            = leaf ? leaf->getValue(q) : accessor_.getValue(q);
+            v_[c] = leaf ? leaf->data()->mValues[x[c >> 2] | y[(c >> 1) & 1] | z[c & 1]]
+                         : accessor_.getValue(corner(ijk, c));
         }
     }
 
