@@ -46,11 +46,14 @@ bool sample_t_maj(RayWalk& walk, float t_begin, float t_end, Rng& rng,
 {
     return walk.for_each_majorant(t_begin, t_end, [&](const MajorantSegment& seg) {
         if (seg.sigma_maj <= 0) return true; // empty space: nothing can collide here
-        float t = seg.t0;
+        // One division per segment, not per collision: each step's distance
+        // waits on the previous one, so a divide's latency is on the critical path.
+        const float mean_free_path = 1.0f / seg.sigma_maj;
+        float t                    = seg.t0;
         for (;;) {
             // OIIO's fast_log (max abs error 8e-6) instead of logf, which was
             // 14% of the render in perf; 1 - u is exact for 24-bit uniforms.
-            t -= OIIO::fast_log(1.0f - rng.uniform()) / seg.sigma_maj;
+            t -= OIIO::fast_log(1.0f - rng.uniform()) * mean_free_path;
             if (t >= seg.t1) return true;
             if (!on_collision(t, walk.sigma_t(t), seg.sigma_maj)) return false;
         }
@@ -101,10 +104,11 @@ float ratio_tracking_transmittance(RayWalk& walk, float t_begin, float t_end, Rn
         if (!transmittance_survives(transmittance, rng)) return false;
         const float sigma_residual = seg.sigma_maj - seg.sigma_min;
         if (sigma_residual <= 0) return true; // exact: the cell is homogeneous
+        const float inv_residual = 1.0f / sigma_residual; // as in sample_t_maj
         for (float t = seg.t0;;) {
-            t -= OIIO::fast_log(1.0f - rng.uniform()) / sigma_residual;
+            t -= OIIO::fast_log(1.0f - rng.uniform()) * inv_residual;
             if (t >= seg.t1) return true;
-            transmittance *= 1 - (walk.sigma_t(t) - seg.sigma_min) / sigma_residual;
+            transmittance *= 1 - (walk.sigma_t(t) - seg.sigma_min) * inv_residual;
             if (!transmittance_survives(transmittance, rng)) return false;
         }
     });
