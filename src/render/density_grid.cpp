@@ -79,7 +79,9 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
     // A trilinear sample inside cell [8c, 8c+8) reads voxels 8c .. 8c+8; with
     // one voxel more on the low side for rounding of the sample position, a
     // voxel v bounds cells ceil((v-8)/8) = floor((v-1)/8) .. floor((v+1)/8).
-    for (auto it = grid.cbeginValueOn(); it; ++it) {
+    // All values, active or not: trilinear lookups read inactive voxels too,
+    // and a file may store non-background values in them.
+    for (auto it = grid.cbeginValueAll(); it; ++it) {
         float value = *it;
         if (value <= 0) continue;
         openvdb::CoordBBox box = it.getBoundingBox();

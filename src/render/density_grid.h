@@ -98,7 +98,7 @@ public:
                               (int(index / nx % ny) + cell_min_[1]) * kCellSize,
                               (int(index / (nx * ny)) + cell_min_[2]) * kCellSize);
     }
-    const CellBounds& cell_bounds(size_t index) const { return cells_[index]; }
+    const CellBounds& cell_bounds_at(size_t index) const { return cells_[index]; }
     float majorant(const nanovdb::Coord& cell_origin) const
     {
         return cell_bounds(cell_origin).majorant;

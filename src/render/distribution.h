@@ -4,6 +4,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cassert>
 #include <vector>
 
 namespace gk {
@@ -11,7 +12,8 @@ namespace gk {
 class DiscreteDistribution {
 public:
     DiscreteDistribution() = default;
-    /// `weights` must be >= 0. All zero gives an empty distribution.
+    /// `weights` must be >= 0. If all are zero, total() is 0 and sample()
+    /// must not be called.
     explicit DiscreteDistribution(const std::vector<double>& weights)
         : cdf_(weights.size() + 1, 0.0)
     {
@@ -36,11 +38,15 @@ public:
     /// Never returns an index of zero probability. Requires total() > 0.
     size_t sample(double u, double& u_within) const
     {
+        assert(total_ > 0);
+        u = std::clamp(u, 0.0, 1.0);
         // The first i with cdf_[i + 1] > u: intervals of zero width are skipped.
         size_t i =
             size_t(std::upper_bound(cdf_.begin() + 1, cdf_.end(), u) - cdf_.begin()) - 1;
-        i        = std::min(i, last_positive_);
-        u_within = std::clamp((u - cdf_[i]) / pmf(i), 0.0, 1.0);
+        i              = std::min(i, last_positive_);
+        const double p = pmf(i);
+        // p can round to 0 for a weight below total * 2^-53.
+        u_within = p > 0 ? std::clamp((u - cdf_[i]) / p, 0.0, 1.0) : 0.5;
         return i;
     }
 

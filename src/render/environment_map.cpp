@@ -12,9 +12,11 @@ using OIIO::Strutil::fmt::format;
 
 namespace {
 
-float mean_rgb(const RGB& c)
+constexpr double kPiDouble = 3.14159265358979323846;
+
+double mean_rgb(const RGB& c)
 {
-    return (c.x + c.y + c.z) / 3;
+    return (double(c.x) + c.y + c.z) / 3; // double: finite floats can sum past FLT_MAX
 }
 
 } // namespace
@@ -34,16 +36,20 @@ EnvironmentMap::EnvironmentMap(int width, int height, std::vector<RGB> texels)
                     "finite and >= 0",
                     i % size_t(width), i / size_t(width), c, texels_[i][c]));
 
+    // In double: near the poles of a tall map, 1 - cos(theta) of a row edge is
+    // below float resolution.
+    const double pi = kPiDouble;
     row_cos_theta_.resize(size_t(height) + 1);
     for (int y = 0; y <= height; ++y)
-        row_cos_theta_[size_t(y)] = std::cos(kPi * float(y) / float(height));
+        row_cos_theta_[size_t(y)] = std::cos(pi * y / height);
     std::vector<double> row_weights(static_cast<size_t>(height));
     columns_.reserve(size_t(height));
     double total = 0;
     for (int y = 0; y < height; ++y) {
-        const double solid_angle =
-            2 * double(kPi) / width *
-            (double(row_cos_theta_[size_t(y)]) - row_cos_theta_[size_t(y) + 1]);
+        // cos(a) - cos(b) = 2 sin((a + b) / 2) sin((b - a) / 2), without cancellation.
+        const double solid_angle = 2 * pi / width * 2 *
+                                   std::sin(pi * (y + 0.5) / height) *
+                                   std::sin(pi * 0.5 / height);
         std::vector<double> weights(static_cast<size_t>(width));
         for (int x = 0; x < width; ++x)
             weights[size_t(x)] =
@@ -55,7 +61,7 @@ EnvironmentMap::EnvironmentMap(int width, int height, std::vector<RGB> texels)
     rows_ = DiscreteDistribution(row_weights);
     // A texel's pdf over the sphere is its probability over its solid angle:
     // mean RGB / total.
-    weight_per_pdf_ = total > 0 ? 1 / total : 0;
+    pdf_per_mean_rgb_ = total > 0 ? 1 / total : 0;
 }
 
 EnvironmentMap EnvironmentMap::read(const std::string& path)
@@ -94,15 +100,20 @@ size_t EnvironmentMap::texel_index(const Vec3& w) const
 {
     float u = std::atan2(w.x, -w.z) * (0.5f / kPi);
     if (u < 0) u += 1;
-    const float v = std::acos(std::clamp(w.y, -1.0f, 1.0f)) * (1 / kPi);
-    const int x   = std::min(int(u * float(width_)), width_ - 1);
-    const int y   = std::min(int(v * float(height_)), height_ - 1);
+    const int x = std::clamp(int(u * float(width_)), 0, width_ - 1);
+    // The row by the same cos(theta) edges that sample() draws between, so
+    // that a sample and the pdf of where it lands agree (acos would round
+    // differently near the poles).
+    const auto edge =
+        std::partition_point(row_cos_theta_.begin() + 1, row_cos_theta_.end(),
+                             [&](double c) { return c >= double(w.y); });
+    const int y = std::clamp(int(edge - row_cos_theta_.begin()) - 1, 0, height_ - 1);
     return size_t(y) * size_t(width_) + size_t(x);
 }
 
 float EnvironmentMap::texel_pdf(size_t index) const
 {
-    return float(mean_rgb(texels_[index]) * weight_per_pdf_);
+    return float(mean_rgb(texels_[index]) * pdf_per_mean_rgb_);
 }
 
 float EnvironmentMap::pdf(const Vec3& w) const
@@ -112,18 +123,19 @@ float EnvironmentMap::pdf(const Vec3& w) const
 
 EnvironmentMap::Sample EnvironmentMap::sample(float u1, float u2) const
 {
-    if (weight_per_pdf_ <= 0) return {};
+    if (pdf_per_mean_rgb_ <= 0) return {};
     double v_within, u_within;
     const size_t y = rows_.sample(u1, v_within);
     const size_t x = columns_[y].sample(u2, u_within);
     // Uniform over the texel's patch of the sphere: uniform in phi and in
     // cos(theta) between the row's edges.
-    const float top = row_cos_theta_[y], bottom = row_cos_theta_[y + 1];
-    const float cos_theta = top + float(v_within) * (bottom - top);
-    const float sin_theta = std::sqrt(std::max(0.0f, 1 - cos_theta * cos_theta));
-    const float phi       = 2 * kPi * (float(x) + float(u_within)) / float(width_);
+    const double top = row_cos_theta_[y], bottom = row_cos_theta_[y + 1];
+    const double cos_theta = top + v_within * (bottom - top);
+    const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
+    const double phi       = 2 * kPiDouble * (double(x) + u_within) / width_;
     Sample s;
-    s.direction = Vec3(sin_theta * std::sin(phi), cos_theta, -sin_theta * std::cos(phi));
+    s.direction = Vec3(float(sin_theta * std::sin(phi)), float(cos_theta),
+                       float(-sin_theta * std::cos(phi)));
     // The pdf of the texel the direction maps to, so that the estimate and
     // the MIS weights of phase-sampled escapes agree at texel borders.
     s.pdf = pdf(s.direction);

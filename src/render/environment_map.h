@@ -38,7 +38,7 @@ public:
     RGB eval(const Vec3& w) const { return texels_[texel_index(w)]; }
 
     struct Sample {
-        Vec3 direction;
+        Vec3 direction{0};
         float pdf = 0; // solid angle; 0 when the map is black
     };
     Sample sample(float u1, float u2) const;
@@ -53,11 +53,11 @@ private:
 
     int width_, height_;
     std::vector<RGB> texels_;
-    std::vector<float>
-        row_cos_theta_;         // cos(theta) at the top of each row, and the bottom
-    DiscreteDistribution rows_; // marginal: sum of a row's weights
+    // cos(theta) at the top edge of each row, then the bottom edge of the last.
+    std::vector<double> row_cos_theta_;
+    DiscreteDistribution rows_;                 // marginal: the sum of a row's weights
     std::vector<DiscreteDistribution> columns_; // per row: conditional over the columns
-    double weight_per_pdf_ = 0;                 // pdf = mean RGB * this (0 when black)
+    double pdf_per_mean_rgb_ = 0; // 1 / total weight; 0 when the map is black
 };
 
 } // namespace gk

@@ -11,7 +11,8 @@ bool GridMedium::Sampler::Walk::find_surface(float t0, float t1, float& t_hit,
     nanovdb::HDDA<IndexRay> cells(iray, DensityGrid::kCellSize);
     do {
         const SurfaceMask::Cell* cell = m.surface_mask_->cell(cells.voxel());
-        if (cell && find_surface_in_cell(*cell, cells.time(), cells.next(), t_hit)) {
+        if (cell && find_surface_in_cell(*cell, cells.voxel(), cells.time(), cells.next(),
+                                         t_hit)) {
             gradient = s_.density_gradient(world_ray_.at(t_hit));
             return true;
         }
@@ -20,12 +21,20 @@ bool GridMedium::Sampler::Walk::find_surface(float t0, float t1, float& t_hit,
 }
 
 bool GridMedium::Sampler::Walk::find_surface_in_cell(const SurfaceMask::Cell& cell,
+                                                     const nanovdb::Coord& cell_origin,
                                                      float t0, float t1, float& t_hit)
 {
     if (!(t1 > t0)) return false;
     nanovdb::HDDA<IndexRay> voxels(IndexRay(origin_, direction_, t0, t1), 1);
     do {
-        if (cell.test(voxels.voxel()) &&
+        // The voxel walk restarts at the cell entry, where rounding can place
+        // it a voxel outside the cell (far outside for rays grazing a face):
+        // the bits there are another cell's, so such voxels are marched.
+        const nanovdb::Coord& v = voxels.voxel();
+        const bool in_cell = unsigned(v[0] - cell_origin[0]) < DensityGrid::kCellSize &&
+                             unsigned(v[1] - cell_origin[1]) < DensityGrid::kCellSize &&
+                             unsigned(v[2] - cell_origin[2]) < DensityGrid::kCellSize;
+        if ((!in_cell || cell.test(v)) &&
             find_surface_in_voxel(voxels.time(), voxels.next(), t_hit))
             return true;
     } while (voxels.step());
@@ -36,12 +45,15 @@ bool GridMedium::Sampler::Walk::find_surface_in_voxel(float t0, float t1, float&
 {
     const float threshold = s_.m_.surface_density_;
     // Half a voxel in index space, expressed as world distance along the ray.
-    const float step = 0.5f / direction_.length();
-    float below      = t0; // the last point seen below the threshold
-    for (float t = t0;; t = std::min(t + step, t1)) {
+    const float half_voxel = 0.5f / direction_.length();
+    float below            = t0; // the last point seen below the threshold
+    // A chord of a voxel is at most sqrt(3) voxels: t1 is reached by the 4th
+    // step. Counting the steps also ends the loop where t + step rounds to t.
+    for (int i = 0;; ++i) {
+        const float t = i < 4 ? std::min(t0 + float(i) * half_voxel, t1) : t1;
         if (density(t) >= threshold) {
             float lo = below, hi = t;
-            for (int i = 0; i < 8; ++i) {
+            for (int k = 0; k < 8; ++k) {
                 float mid                             = 0.5f * (lo + hi);
                 (density(mid) >= threshold ? hi : lo) = mid;
             }

@@ -19,7 +19,7 @@ public:
                const RGB& albedo, float g, float surface_density)
         : grid_(std::move(grid)), density_scale_(density_scale), albedo_(albedo),
           phase_(g), surface_density_(surface_density),
-          surface_mask_(std::make_shared<SurfaceMask>(*grid_, surface_density))
+          surface_mask_(std::make_shared<SurfaceMask>(grid_, surface_density))
     {
     }
 
@@ -106,7 +106,8 @@ public:
     bool find_surface(float t0, float t1, float& t_hit, Vec3& gradient);
 
 private:
-    bool find_surface_in_cell(const SurfaceMask::Cell& cell, float t0, float t1,
+    bool find_surface_in_cell(const SurfaceMask::Cell& cell,
+                              const nanovdb::Coord& cell_origin, float t0, float t1,
                               float& t_hit);
     bool find_surface_in_voxel(float t0, float t1, float& t_hit);
 

@@ -22,6 +22,8 @@
 // all three channels and the albedo is applied as path throughput.
 #pragma once
 
+#include <limits>
+
 #include <OpenImageIO/fmath.h>
 
 #include "geometry.h"
@@ -45,7 +47,9 @@ bool sample_t_maj(RayWalk& walk, float t_begin, float t_end, Rng& rng,
                   OnCollision&& on_collision)
 {
     return walk.for_each_majorant(t_begin, t_end, [&](const MajorantSegment& seg) {
-        if (seg.sigma_maj <= 0) return true; // empty space: nothing can collide here
+        // Empty space: nothing can collide here. (Below FLT_MIN the reciprocal
+        // would overflow; such a cell's mean free path exceeds 1e38 anyway.)
+        if (!(seg.sigma_maj >= std::numeric_limits<float>::min())) return true;
         // One division per segment, not per collision: each step's distance
         // waits on the previous one, so a divide's latency is on the critical path.
         const float mean_free_path = 1.0f / seg.sigma_maj;
@@ -103,7 +107,8 @@ float ratio_tracking_transmittance(RayWalk& walk, float t_begin, float t_end, Rn
         transmittance *= OIIO::fast_exp(-seg.sigma_min * (seg.t1 - seg.t0));
         if (!transmittance_survives(transmittance, rng)) return false;
         const float sigma_residual = seg.sigma_maj - seg.sigma_min;
-        if (sigma_residual <= 0) return true; // exact: the cell is homogeneous
+        // Exact: the cell is homogeneous (or within FLT_MIN of it, as above).
+        if (!(sigma_residual >= std::numeric_limits<float>::min())) return true;
         const float inv_residual = 1.0f / sigma_residual; // as in sample_t_maj
         for (float t = seg.t0;;) {
             t -= OIIO::fast_log(1.0f - rng.uniform()) * inv_residual;

@@ -17,9 +17,6 @@ using OIIO::Strutil::fmt::format;
 
 namespace {
 
-/// Reads one JSON object and remembers which keys were read, so that every
-/// key the file has but we never asked for is reported (Mitsuba's rule:
-/// an unreferenced property is an error, not silently ignored).
 /// Paths in a scene file are relative to the file.
 std::string relative_to_scene_file(const std::string& file, const std::string& path)
 {
@@ -27,6 +24,10 @@ std::string relative_to_scene_file(const std::string& file, const std::string& p
     return OIIO::Filesystem::path_is_absolute(path) || dir.empty() ? path
                                                                    : dir + "/" + path;
 }
+
+/// Reads one JSON object and remembers which keys were read, so that every
+/// key the file has but we never asked for is reported (Mitsuba's rule:
+/// an unreferenced property is an error, not silently ignored).
 
 class ObjectReader {
 public:

@@ -40,15 +40,15 @@ bool any_set(const SurfaceMask::Cell& cell)
 
 } // namespace
 
-SurfaceMask::SurfaceMask(const DensityGrid& grid, float threshold)
-    : grid_(&grid), slot_of_cell_(grid.cell_count(), -1)
+SurfaceMask::SurfaceMask(std::shared_ptr<const DensityGrid> grid, float threshold)
+    : grid_(std::move(grid)), slot_of_cell_(grid_->cell_count(), -1)
 {
     all_set_.words.fill(~uint64_t(0));
-    const auto accessor = grid.nano().getAccessor();
-    for (size_t index = 0; index < grid.cell_count(); ++index) {
+    const auto accessor = grid_->nano().getAccessor();
+    for (size_t index = 0; index < grid_->cell_count(); ++index) {
         // The majorant bounds every corner value of the cell's voxels.
-        if (grid.cell_bounds(index).majorant < threshold) continue;
-        Cell cell = build_cell(accessor, grid.cell_origin(index), threshold);
+        if (grid_->cell_bounds_at(index).majorant < threshold) continue;
+        Cell cell = build_cell(accessor, grid_->cell_origin(index), threshold);
         if (!any_set(cell)) continue;
         slot_of_cell_[index] = int32_t(cells_.size());
         cells_.push_back(cell);

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "density_grid.h"
@@ -40,7 +41,7 @@ public:
         }
     };
 
-    SurfaceMask(const DensityGrid& grid, float threshold);
+    SurfaceMask(std::shared_ptr<const DensityGrid> grid, float threshold);
 
     /// The bits of the cell at `cell_origin`, or nullptr when no voxel of it
     /// reaches the threshold. Cells outside the grid's table read as all set.
@@ -53,8 +54,8 @@ public:
     }
 
 private:
-    const DensityGrid* grid_;
-    std::vector<int32_t> slot_of_cell_; // per cell: index into cells_, or -1
+    std::shared_ptr<const DensityGrid> grid_; // for its cell numbering
+    std::vector<int32_t> slot_of_cell_;       // per cell: index into cells_, or -1
     std::vector<Cell> cells_;
     Cell all_set_;
 };

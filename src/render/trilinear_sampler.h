@@ -1,7 +1,8 @@
 // Trilinear density lookups in a NanoVDB float grid's index space.
 //
 // NanoVDB's SampleFromVoxels<Acc, 1, true> gives the same values (this class
-// reproduces its arithmetic, so images are bit-identical), but it fetches a
+// reproduces its arithmetic: the same floats for the same index-space point,
+// tested), but it fetches a
 // new 2x2x2 stencil with eight ReadAccessor::getValue calls, and those calls
 // were 27% of a render's instructions (callgrind). Two thirds of stencils lie
 // inside one 8^3 leaf; for them this reads the eight values straight from the

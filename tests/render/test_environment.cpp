@@ -128,6 +128,68 @@ TEST_CASE("the environment map's pdf integrates to one and matches its samples")
     }
 }
 
+TEST_CASE("environment map samples fall in texels by mean RGB times solid angle, "
+          "uniformly within each")
+{
+    const int w = 32, h = 16;
+    EnvironmentMap sky = test_sky(w, h);
+    // Expected texel probabilities from the texels themselves, and the texel
+    // of a direction, both computed here independently of the class.
+    auto texel_of = [&](const Vec3& d, double& u, double& cos_theta) {
+        u = std::atan2(double(d.x), -double(d.z)) / (2 * kPi);
+        if (u < 0) u += 1;
+        cos_theta      = d.y;
+        const double v = std::acos(std::clamp(cos_theta, -1.0, 1.0)) / kPi;
+        return std::min(int(v * h), h - 1) * w + std::min(int(u * w), w - 1);
+    };
+    std::vector<double> expected(size_t(w * h));
+    double total = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const double solid_angle =
+                2 * kPi / w * (std::cos(kPi * y / h) - std::cos(kPi * (y + 1) / h));
+            const RGB c =
+                sky.eval(EnvironmentMap::direction((x + 0.5f) / w, (y + 0.5f) / h));
+            total += expected[size_t(y * w + x)] = (c.x + c.y + c.z) / 3 * solid_angle;
+        }
+    const int n = 300000;
+    std::vector<int> counts(size_t(w * h), 0);
+    // Where the samples fall inside the hot texel (x = w/4, y = h/4).
+    const int hot   = h / 4 * w + w / 4;
+    const double c0 = std::cos(kPi * (h / 4) / h), c1 = std::cos(kPi * (h / 4 + 1) / h);
+    int in_hot = 0, hot_upper_half = 0, hot_left_half = 0;
+    Rng rng(8, 9);
+    for (int i = 0; i < n; ++i) {
+        double u, cos_theta;
+        const int t =
+            texel_of(sky.sample(rng.uniform(), rng.uniform()).direction, u, cos_theta);
+        ++counts[size_t(t)];
+        if (t == hot) {
+            ++in_hot;
+            hot_upper_half += cos_theta > 0.5 * (c0 + c1);
+            hot_left_half += u * w - (w / 4) < 0.5;
+        }
+    }
+    double chi2 = 0;
+    int dof     = -1;
+    for (size_t t = 0; t < counts.size(); ++t) {
+        const double e = n * expected[t] / total;
+        if (e == 0) {
+            REQUIRE(counts[t] == 0); // the black ground row is never sampled
+            continue;
+        }
+        chi2 += (counts[t] - e) * (counts[t] - e) / e;
+        ++dof;
+    }
+    INFO("chi2 " << chi2 << " for " << dof << " degrees of freedom");
+    REQUIRE(chi2 < dof + 5 * std::sqrt(2.0 * dof));
+    // Uniform in cos(theta) and in phi within the texel.
+    REQUIRE(in_hot > 10000);
+    const double half_se = std::sqrt(0.25 / in_hot);
+    REQUIRE(double(hot_upper_half) / in_hot == Approx(0.5).margin(5 * half_se));
+    REQUIRE(double(hot_left_half) / in_hot == Approx(0.5).margin(5 * half_se));
+}
+
 TEST_CASE(
     "emitter and phase sampling of the map, MIS-weighted, sum to the lit phase integral")
 {
@@ -177,13 +239,15 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
     PathSettings phase_only    = settings;
     phase_only.environment_nee = false;
     const Ray ray{Vec3(0.3f, 0.2f, 5), Vec3(0, 0, -1)};
-    auto estimate = [&](const PathSettings& s, double& std_error) {
+    // Different seeds: the two estimates must be independent for the test's
+    // standard error to hold.
+    auto estimate = [&](const PathSettings& s, uint64_t seed, double& std_error) {
         VolPath<HomogeneousMedium> path(medium, lights, s);
         auto sampler = medium.sampler();
         double sum = 0, sum2 = 0;
         const int n = 400000;
         for (int i = 0; i < n; ++i) {
-            Rng rng(17, uint64_t(i));
+            Rng rng(seed, uint64_t(i));
             CameraSampleResult r = path.trace(ray, sampler, rng);
             double value         = luminance(r.direct + r.indirect);
             sum += value;
@@ -194,7 +258,8 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
         return mean;
     };
     double se_mis, se_phase;
-    double mis = estimate(settings, se_mis), phase = estimate(phase_only, se_phase);
+    double mis   = estimate(settings, 17, se_mis),
+           phase = estimate(phase_only, 18, se_phase);
     INFO("MIS " << mis << " +- " << se_mis << ", phase only " << phase << " +- "
                 << se_phase);
     REQUIRE(std::abs(mis - phase) <= 5 * std::hypot(se_mis, se_phase));

@@ -33,9 +33,15 @@ nanovdb::Vec3f random_index_point(const DensityGrid& grid, Rng& rng, float margi
 
 TEST_CASE("the leaf-reading trilinear sampler equals NanoVDB's sampler bit for bit")
 {
-    auto grid = cloud_grid(64);
+    // The cloud has leaves only; a filled cube is mostly tiles (no leaves),
+    // with leaves where its faces cut 8^3 blocks.
+    auto grid = GENERATE(
+        as<std::shared_ptr<DensityGrid>>(), cloud_grid(64),
+        std::make_shared<DensityGrid>(*test::constant_cube_grid(-37, 29, 0.05f, 0.7f)));
     TrilinearSampler ours(grid->nano());
     auto accessor = grid->nano().getAccessor();
+    // The uncached variant: the same arithmetic as the cached one the
+    // renderer used before, with a fresh stencil every time.
     nanovdb::SampleFromVoxels<nanovdb::FloatGrid::AccessorType, 1, false> reference(
         accessor);
     Rng rng(1, 2);
@@ -63,7 +69,7 @@ TEST_CASE("the surface mask flags every voxel where the density reaches the thre
 {
     auto grid             = cloud_grid(64);
     const float threshold = 0.1f;
-    SurfaceMask mask(*grid, threshold);
+    SurfaceMask mask(grid, threshold);
     TrilinearSampler density(grid->nano());
     Rng rng(3, 4);
     int above = 0, skipped = 0;
@@ -95,14 +101,30 @@ TEST_CASE("the surface probe finds the crossing that a fine march finds")
     const nanovdb::Vec3f v = grid->nano().indexToWorldDirF(nanovdb::Vec3f(1, 0, 0));
     const float voxel      = v.length();
     Rng pick(5, 6);
-    int both_hit = 0, agree = 0, rays = 400;
+    const Box3& box = medium.bounds();
+    auto to_world   = [&](const nanovdb::Vec3f& p) {
+        const nanovdb::Vec3f w = grid->nano().indexToWorldF(p);
+        return Vec3(w[0], w[1], w[2]);
+    };
+    int both_hit = 0, agree = 0, rays = 600;
     for (int r = 0; r < rays; ++r) {
-        // Targets over the whole box, so that rays graze and miss the cloud too.
-        const Box3& box = medium.bounds();
-        Vec3 target     = box.min + (box.max - box.min) *
-                                    Vec3(pick.uniform(), pick.uniform(), pick.uniform());
-        Vec3 origin(-3 + 6 * pick.uniform(), 2 * pick.uniform() - 1, 3);
-        Ray ray{origin, (target - origin).normalized()};
+        Ray ray;
+        if (r % 3 == 0) {
+            // Along +x in a plane of cell faces (y a multiple of 8 in index
+            // space), exactly parallel or nearly: the cell and voxel walks
+            // must agree on which side of the face the ray is.
+            nanovdb::Vec3f p = random_index_point(*grid, pick, 0);
+            p[1]             = 8 * std::round(p[1] / 8);
+            const float tilt = (r % 2) ? 1e-5f : 0.0f;
+            ray = Ray{to_world(p) - Vec3(4, 0, 0), Vec3(1, tilt, 0).normalized()};
+        } else {
+            // Targets over the whole box, so that rays graze and miss the cloud too.
+            Vec3 target =
+                box.min + (box.max - box.min) *
+                              Vec3(pick.uniform(), pick.uniform(), pick.uniform());
+            Vec3 origin(-3 + 6 * pick.uniform(), 2 * pick.uniform() - 1, 3);
+            ray = Ray{origin, (target - origin).normalized()};
+        }
         float t0, t1;
         if (!intersect_box(medium.bounds(), ray, kInfty, t0, t1)) continue;
         // Reference: the first of steps of 1/40 voxel above the threshold.
@@ -129,4 +151,17 @@ TEST_CASE("the surface probe finds the crossing that a fine march finds")
     // Where both find a crossing, they find the same one (to the reference's
     // step) except where the probe steps over a sub-voxel feature.
     REQUIRE(agree >= 0.95 * both_hit);
+}
+
+TEST_CASE("majorants bound the values of inactive voxels too")
+{
+    // Trilinear lookups read inactive voxels; a file may store a value there.
+    auto vdb = test::constant_cube_grid(-8, 7, 0.1f, 0.5f);
+    vdb->tree().setValueOff(openvdb::Coord(2, 3, 4), 4.0f);
+    auto grid = std::make_shared<DensityGrid>(*vdb);
+    TrilinearSampler density(grid->nano());
+    const nanovdb::Vec3f p(2.25f, 3.5f, 4.0f);
+    const float value = density(p);
+    REQUIRE(value > 1.0f);
+    REQUIRE(grid->cell_bounds(nanovdb::Coord(0, 0, 0)).majorant >= value);
 }

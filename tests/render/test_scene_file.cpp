@@ -3,6 +3,7 @@
 
 #include <fstream>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <openvdb/io/File.h>
@@ -40,9 +41,9 @@ const char* kValidScene = R"({
   "render": {"spp": 5, "max_depth": 77, "seed": 9, "background": "transparent"}
 })";
 
-void write_cube_vdb()
+void write_cube_vdb(const std::string& path = "test_scene_cube.vdb")
 {
-    openvdb::io::File file("test_scene_cube.vdb");
+    openvdb::io::File file(path);
     file.write({test::constant_cube_grid(-4, 4, 0.1f, 1.0f)});
     file.close();
 }
@@ -119,19 +120,22 @@ TEST_CASE("a missing scene file is an error naming it")
 TEST_CASE(
     "an environment map is read relative to the scene file and loaded by make_scene")
 {
-    write_cube_vdb();
+    // Everything in a subdirectory: paths resolve against the scene file's
+    // folder, not the working directory.
+    OIIO::Filesystem::create_directory("test_scene_dir");
+    write_cube_vdb("test_scene_dir/test_scene_cube.vdb");
     OIIO::ImageBuf sky(OIIO::ImageSpec(8, 4, 3, OIIO::TypeDesc::FLOAT));
     const float blue[3] = {0.1f, 0.2f, 0.4f};
     OIIO::ImageBufAlgo::fill(sky, blue);
-    REQUIRE(sky.write("test_scene_sky.exr"));
+    REQUIRE(sky.write("test_scene_dir/test_scene_sky.exr"));
     std::string text = kValidScene;
     const std::string constant =
         R"({"type": "environment", "radiance": [0.25, 0.3, 0.4]})";
     const std::string mapped =
         R"({"type": "environment", "map": "test_scene_sky.exr", "radiance": [2, 2, 2]})";
     text.replace(text.find(constant), constant.size(), mapped);
-    SceneDesc d = load_scene_file(write_file("test_scene_map.json", text));
-    REQUIRE(d.lights.environment.map_path == "test_scene_sky.exr");
+    SceneDesc d = load_scene_file(write_file("test_scene_dir/test_scene_map.json", text));
+    REQUIRE(d.lights.environment.map_path == "test_scene_dir/test_scene_sky.exr");
     Scene scene = make_scene(d);
     REQUIRE(scene.lights.environment.map);
     REQUIRE(scene.lights.environment.eval(Vec3(0, 1, 0)).z ==
@@ -140,12 +144,14 @@ TEST_CASE(
     // A second environment next to a map is an error: the map is sampled alone.
     std::string two = text;
     two.replace(two.find(mapped), mapped.size(), mapped + ", " + constant);
-    REQUIRE_THAT(error_of(write_file("test_scene_two_env.json", two)),
+    REQUIRE_THAT(error_of(write_file("test_scene_dir/test_scene_two_env.json", two)),
                  Catch::Contains("lights[2]") && Catch::Contains("only one environment"));
 
     // A missing map file is an error naming it, from make_scene.
-    std::string missing = text;
-    missing.replace(missing.find("test_scene_sky.exr"), 18, "no_such_sky.exr");
-    SceneDesc m = load_scene_file(write_file("test_scene_missing_map.json", missing));
+    std::string missing        = text;
+    const std::string sky_name = "test_scene_sky.exr";
+    missing.replace(missing.find(sky_name), sky_name.size(), "no_such_sky.exr");
+    SceneDesc m = load_scene_file(
+        write_file("test_scene_dir/test_scene_missing_map.json", missing));
     REQUIRE_THROWS_WITH(make_scene(m), Catch::Contains("no_such_sky.exr"));
 }
