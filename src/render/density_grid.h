@@ -99,10 +99,6 @@ public:
                               (int(index / (nx * ny)) + cell_min_[2]) * kCellSize);
     }
     const CellBounds& cell_bounds_at(size_t index) const { return cells_[index]; }
-    float majorant(const nanovdb::Coord& cell_origin) const
-    {
-        return cell_bounds(cell_origin).majorant;
-    }
 
 private:
     void build_majorants(const openvdb::FloatGrid& grid);

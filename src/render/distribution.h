@@ -30,7 +30,6 @@ public:
 
     /// Sum of the weights.
     double total() const { return total_; }
-    size_t size() const { return cdf_.empty() ? 0 : cdf_.size() - 1; }
     double pmf(size_t i) const { return cdf_[i + 1] - cdf_[i]; }
 
     /// The index whose CDF interval holds u in [0, 1), and u rescaled to [0, 1)

@@ -19,6 +19,14 @@ double mean_rgb(const RGB& c)
     return (double(c.x) + c.y + c.z) / 3; // double: finite floats can sum past FLT_MAX
 }
 
+/// The convention's direction at polar cos(theta) and azimuth phi.
+Vec3 spherical_direction(double cos_theta, double phi)
+{
+    const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
+    return Vec3(float(sin_theta * std::sin(phi)), float(cos_theta),
+                float(-sin_theta * std::cos(phi)));
+}
+
 } // namespace
 
 EnvironmentMap::EnvironmentMap(int width, int height, std::vector<RGB> texels)
@@ -91,9 +99,7 @@ EnvironmentMap EnvironmentMap::read(const std::string& path)
 
 Vec3 EnvironmentMap::direction(float u, float v)
 {
-    const float phi = 2 * kPi * u, theta = kPi * v;
-    const float sin_theta = std::sin(theta);
-    return Vec3(sin_theta * std::sin(phi), std::cos(theta), -sin_theta * std::cos(phi));
+    return spherical_direction(std::cos(kPiDouble * v), 2 * kPiDouble * u);
 }
 
 size_t EnvironmentMap::texel_index(const Vec3& w) const
@@ -131,11 +137,9 @@ EnvironmentMap::Sample EnvironmentMap::sample(float u1, float u2) const
     // cos(theta) between the row's edges.
     const double top = row_cos_theta_[y], bottom = row_cos_theta_[y + 1];
     const double cos_theta = top + v_within * (bottom - top);
-    const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
     const double phi       = 2 * kPiDouble * (double(x) + u_within) / width_;
     Sample s;
-    s.direction = Vec3(float(sin_theta * std::sin(phi)), float(cos_theta),
-                       float(-sin_theta * std::cos(phi)));
+    s.direction = spherical_direction(cos_theta, phi);
     // The pdf of the texel the direction maps to, so that the estimate and
     // the MIS weights of phase-sampled escapes agree at texel borders.
     s.pdf = pdf(s.direction);
