@@ -11,6 +11,9 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 
+#include <functional>
+#include <stdexcept>
+
 #include "aov_output.h"
 #include "common/atomic_output.h"
 #include "gk/version.h"
@@ -19,34 +22,54 @@ namespace gk {
 
 namespace {
 
-/// The deep channels: name and how to read it from a DeepSample.
+/// A deep channel: its name and how to read it from a DeepSample.
 struct DeepChannel {
-    const char* name;
-    float (*value)(const DeepSample&);
+    std::string name;
+    std::function<float(const DeepSample&)> value;
 };
 
-const DeepChannel kDeepChannels[] = {
-    {"R", [](const DeepSample& s) { return s.beauty.x; }},
-    {"G", [](const DeepSample& s) { return s.beauty.y; }},
-    {"B", [](const DeepSample& s) { return s.beauty.z; }},
-    {"A", [](const DeepSample& s) { return s.alpha; }},
-    {"Z", [](const DeepSample& s) { return s.z; }},
-    {"ZBack", [](const DeepSample& s) { return s.z_back; }},
-    {"direct.R", [](const DeepSample& s) { return s.direct.x; }},
-    {"direct.G", [](const DeepSample& s) { return s.direct.y; }},
-    {"direct.B", [](const DeepSample& s) { return s.direct.z; }},
-    {"indirect.R", [](const DeepSample& s) { return s.indirect.x; }},
-    {"indirect.G", [](const DeepSample& s) { return s.indirect.y; }},
-    {"indirect.B", [](const DeepSample& s) { return s.indirect.z; }},
-};
-constexpr size_t kNumDeepChannels = sizeof(kDeepChannels) / sizeof(kDeepChannels[0]);
+/// A deep sample's colour for one of the layers the AOV list marks deep.
+const RGB& deep_colour(const DeepSample& s, Aov id)
+{
+    switch (id) {
+    case Aov::beauty:
+        return s.beauty;
+    case Aov::direct:
+        return s.direct;
+    case Aov::indirect:
+        return s.indirect;
+    default:
+        throw std::logic_error("layer has no deep samples");
+    }
+}
 
-Imf::Header deep_header(const Film& film, const OutputMetadata& meta)
+/// A, Z and ZBack, which every deep sample has, and the R,G,B of each layer
+/// the AOV list marks deep.
+std::vector<DeepChannel> deep_channels()
+{
+    std::vector<DeepChannel> out = {
+        {"A", [](const DeepSample& s) { return s.alpha; }},
+        {"Z", [](const DeepSample& s) { return s.z; }},
+        {"ZBack", [](const DeepSample& s) { return s.z_back; }},
+    };
+    for (const AovLayer& layer : aov_layers()) {
+        if (!layer.deep) continue;
+        for (int c = 0; c < 3; ++c) // the beauty's A is the sample's alpha
+            out.push_back(
+                {aov_channel_name(layer.id, c), [id = layer.id, c](const DeepSample& s) {
+                     return deep_colour(s, id)[c];
+                 }});
+    }
+    return out;
+}
+
+Imf::Header deep_header(const Film& film, const OutputMetadata& meta,
+                        const std::vector<DeepChannel>& channels)
 {
     Imf::Header header(film.width, film.height);
     header.setType(Imf::DEEPSCANLINE);
     header.compression() = Imf::ZIPS_COMPRESSION; // deep files allow NONE, RLE, ZIPS, ZIP
-    for (const DeepChannel& c : kDeepChannels)
+    for (const DeepChannel& c : channels)
         header.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
     header.insert("oiio:ColorSpace", Imf::StringAttribute("lin_rec709"));
     header.insert("gkrender:version", Imf::StringAttribute(GK_VERSION_STRING));
@@ -67,7 +90,9 @@ bool write_deep_exr(const Film& film, const std::string& path, const OutputMetad
         error = "the film holds no deep samples (render with deep output enabled)";
         return false;
     }
-    const size_t npixels = size_t(film.width) * film.height;
+    const std::vector<DeepChannel> channels = deep_channels();
+    const size_t num_channels               = channels.size();
+    const size_t npixels                    = film.pixels();
     std::vector<unsigned int> counts(npixels);
     std::vector<size_t> offsets(npixels);
     size_t total = 0;
@@ -78,25 +103,24 @@ bool write_deep_exr(const Film& film, const std::string& path, const OutputMetad
     }
     // Planar per-channel sample storage, and per-pixel pointers into it, as
     // DeepSlice wants them.
-    std::vector<std::vector<float>> values(kNumDeepChannels, std::vector<float>(total));
-    std::vector<std::vector<float*>> pointers(kNumDeepChannels,
-                                              std::vector<float*>(npixels));
-    for (size_t c = 0; c < kNumDeepChannels; ++c)
+    std::vector<std::vector<float>> values(num_channels, std::vector<float>(total));
+    std::vector<std::vector<float*>> pointers(num_channels, std::vector<float*>(npixels));
+    for (size_t c = 0; c < num_channels; ++c)
         for (size_t p = 0; p < npixels; ++p) {
             pointers[c][p] = values[c].data() + offsets[p];
             for (size_t s = 0; s < counts[p]; ++s)
-                pointers[c][p][s] = kDeepChannels[c].value(film.deep[p][s]);
+                pointers[c][p][s] = channels[c].value(film.deep[p][s]);
         }
 
     std::string temp = temporary_sibling(path);
     try {
-        Imf::DeepScanLineOutputFile file(temp.c_str(), deep_header(film, meta));
+        Imf::DeepScanLineOutputFile file(temp.c_str(), deep_header(film, meta, channels));
         Imf::DeepFrameBuffer frame;
         frame.insertSampleCountSlice(
             Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data()),
                        sizeof(unsigned int), sizeof(unsigned int) * film.width));
-        for (size_t c = 0; c < kNumDeepChannels; ++c)
-            frame.insert(kDeepChannels[c].name,
+        for (size_t c = 0; c < num_channels; ++c)
+            frame.insert(channels[c].name,
                          Imf::DeepSlice(
                              Imf::FLOAT, reinterpret_cast<char*>(pointers[c].data()),
                              sizeof(float*), sizeof(float*) * film.width, sizeof(float)));

@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include "common/progress.h"
+#include "guides.h"
 #include "volpath.h"
 
 namespace gk {
@@ -34,8 +35,23 @@ DepthRange depth_range(const Box3& box, const Vec3& eye)
     return r;
 }
 
-/// Sums over the samples of one pixel. Doubles keep the variance accurate at
-/// thousands of samples.
+/// Sums of one quantity over the samples of a pixel, whole and in the two
+/// halves (even- and odd-numbered samples) that give the half buffers.
+/// Doubles keep the variance accurate at thousands of samples.
+struct ChannelSums {
+    double sum[3] = {}, sum2[3] = {}, half_sum[2][3] = {};
+
+    void add(const RGB& v, int sample)
+    {
+        for (int c = 0; c < 3; ++c) {
+            sum[c] += v[c];
+            sum2[c] += double(v[c]) * v[c];
+            half_sum[sample & 1][c] += v[c];
+        }
+    }
+};
+
+/// Sums over the samples of one pixel.
 struct PixelAccumulator {
     struct Bin {
         int count = 0;
@@ -44,16 +60,12 @@ struct PixelAccumulator {
 
     explicit PixelAccumulator(int deep_bins) : bins(size_t(deep_bins)) {}
 
-    void add(const CameraSampleResult& s, int bin)
+    void add(const CameraSampleResult& s, int sample, int bin)
     {
-        RGB beauty = s.direct + s.indirect;
-        for (int c = 0; c < 3; ++c) {
-            sum_beauty[c] += beauty[c];
-            sum2_beauty[c] += double(beauty[c]) * beauty[c];
-            sum_direct[c] += s.direct[c];
-            sum_indirect[c] += s.indirect[c];
-            sum2_indirect[c] += double(s.indirect[c]) * s.indirect[c];
-        }
+        RGB beauty_value = s.direct + s.indirect;
+        beauty.add(beauty_value, sample);
+        direct.add(s.direct, sample);
+        indirect.add(s.indirect, sample);
         collided += s.collided;
         if (s.hit_surface) {
             ++surface_hits;
@@ -63,18 +75,17 @@ struct PixelAccumulator {
         if (bin >= 0) {
             Bin& b = bins[size_t(bin)];
             ++b.count;
-            b.beauty += beauty;
+            b.beauty += beauty_value;
             b.direct += s.direct;
             b.indirect += s.indirect;
         } else if (!bins.empty()) {
-            background.beauty += beauty;
+            background.beauty += beauty_value;
             background.direct += s.direct;
             ++background.count;
         }
     }
 
-    double sum_beauty[3] = {}, sum2_beauty[3] = {}, sum_direct[3] = {},
-           sum_indirect[3] = {}, sum2_indirect[3] = {};
+    ChannelSums beauty, direct, indirect;
     int collided = 0, surface_hits = 0;
     Vec3 gradient_sum{0};
     double depth_sum = 0;
@@ -117,6 +128,45 @@ std::vector<DeepSample> make_deep_samples(const PixelAccumulator& acc, int spp,
     return out;
 }
 
+/// The pixel mean, its variance and the two half-buffer means of one layer.
+void store_layer(const ChannelSums& sums, int spp, Aov mean, Aov variance, Aov half_a,
+                 Aov half_b, size_t pixel, Film& film)
+{
+    // Even samples: ceil(spp / 2), odd ones: floor(spp / 2).
+    const int half_count[2] = {(spp + 1) / 2, spp / 2};
+    RGB m, v, h[2];
+    for (int c = 0; c < 3; ++c) {
+        m[c] = float(sums.sum[c] / spp);
+        v[c] = variance_of_mean(sums.sum[c], sums.sum2[c], spp);
+        for (int k = 0; k < 2; ++k)
+            h[k][c] =
+                half_count[k] > 0 ? float(sums.half_sum[k][c] / half_count[k]) : m[c];
+    }
+    film.set_rgb(mean, pixel, m);
+    film.set_rgb(variance, pixel, v);
+    film.set_rgb(half_a, pixel, h[0]);
+    film.set_rgb(half_b, pixel, h[1]);
+}
+
+void store_pixel(const PixelAccumulator& acc, int spp, bool transparent, size_t pixel,
+                 Film& film)
+{
+    store_layer(acc.beauty, spp, Aov::beauty, Aov::variance, Aov::beauty_a, Aov::beauty_b,
+                pixel, film);
+    store_layer(acc.direct, spp, Aov::direct, Aov::direct_variance, Aov::direct_a,
+                Aov::direct_b, pixel, film);
+    store_layer(acc.indirect, spp, Aov::indirect, Aov::indirect_variance, Aov::indirect_a,
+                Aov::indirect_b, pixel, film);
+    const float inv                = 1.0f / float(spp);
+    film.at(Aov::beauty, pixel)[3] = transparent ? float(acc.collided) * inv : 1.0f;
+    film.at(Aov::mask, pixel)[0]   = float(acc.surface_hits) * inv;
+    if (acc.surface_hits > 0) {
+        float len = acc.gradient_sum.length();
+        film.set_rgb(Aov::gradient, pixel, len > 0 ? acc.gradient_sum / len : Vec3(0));
+        film.at(Aov::depth, pixel)[0] = float(acc.depth_sum / acc.surface_hits);
+    }
+}
+
 template <typename MediumT>
 void render_tile(const Scene& scene, const MediumT& medium,
                  const tbb::blocked_range2d<int>& tile, const RenderOptions& options,
@@ -142,26 +192,9 @@ void render_tile(const Scene& scene, const MediumT& medium,
                     float u = (r.first_collision - range.near) / (range.far - range.near);
                     bin     = std::clamp(int(u * bins), 0, bins - 1);
                 }
-                acc.add(r, bin);
+                acc.add(r, s, bin);
             }
-            float inv = 1.0f / float(spp);
-            for (int c = 0; c < 3; ++c) {
-                film.rgba[4 * pixel + c] = float(acc.sum_beauty[c] * inv);
-                film.direct[pixel][c]    = float(acc.sum_direct[c] * inv);
-                film.indirect[pixel][c]  = float(acc.sum_indirect[c] * inv);
-                film.variance[pixel][c] =
-                    variance_of_mean(acc.sum_beauty[c], acc.sum2_beauty[c], spp);
-                film.indirect_variance[pixel][c] =
-                    variance_of_mean(acc.sum_indirect[c], acc.sum2_indirect[c], spp);
-            }
-            film.rgba[4 * pixel + 3] =
-                scene.render.transparent ? float(acc.collided) * inv : 1.0f;
-            film.mask[pixel] = float(acc.surface_hits) * inv;
-            if (acc.surface_hits > 0) {
-                float len            = acc.gradient_sum.length();
-                film.gradient[pixel] = len > 0 ? acc.gradient_sum / len : Vec3(0);
-                film.depth[pixel]    = float(acc.depth_sum / acc.surface_hits);
-            }
+            store_pixel(acc, spp, scene.render.transparent, pixel, film);
             if (bins > 0)
                 film.deep[pixel] =
                     make_deep_samples(acc, spp, range, !scene.render.transparent);
@@ -195,6 +228,11 @@ Film render(const Scene& scene, const RenderOptions& options)
             progress.finish();
         },
         scene.medium);
+    if (options.guides) {
+        GuideSettings guides;
+        guides.threads = options.threads;
+        render_guides(scene, guides, film);
+    }
     return film;
 }
 

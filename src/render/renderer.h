@@ -13,6 +13,7 @@ struct RenderOptions {
     bool progress = true;  // progress bar when stderr is a terminal
     bool deep     = false; // also bin each pixel's light by depth
     int deep_bins = 16;    // depth bins over the medium's depth range
+    bool guides   = true;  // the noise-free guide layers (render/guides.h)
 };
 
 /// Renders `scene`. The result depends only on the scene and its seed, not on

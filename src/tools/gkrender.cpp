@@ -9,6 +9,7 @@
 #include <OpenImageIO/strutil.h>
 #include <openvdb/io/File.h>
 
+#include "common/aov_layers.h"
 #include "common/atomic_output.h"
 #include "common/spelling.h"
 #include "gk/version.h"
@@ -30,9 +31,8 @@ Renders one participating medium (delta tracking against a DDA-walked
 majorant grid, ratio-tracked shadow rays, next-event estimation to every
 light, MIS with phase sampling for the environment, which is a constant or
 a lat-long EXR map set in the scene file) and writes one
-multi-layer EXR with the AOVs the denoiser reads:
-  R,G,B,A  direct.*  indirect.*  mask.Y  gradient.XYZ  depth.Z
-  variance.RGB  indirect_variance.RGB          (see docs/aovs.md)
+multi-layer EXR with the AOVs the denoiser reads (listed at the end of
+this text; see docs/aovs.md).
 
 Scene
   --scene NAME|FILE    built-in 'cloud' (default) or 'smoke', or a JSON scene
@@ -70,6 +70,18 @@ struct Options {
     long long seed   = -1;
     bool transparent = false, quiet = false, half = false;
 };
+
+/// The flat file's layers, from the one AOV list.
+void print_layers()
+{
+    std::printf("\nLayers of the flat EXR\n");
+    for (const AovLayer& layer : aov_layers()) {
+        std::string channels;
+        for (int c = 0; c < int(layer.channels.size()); ++c)
+            channels += (c ? "," : "") + aov_channel_name(layer.id, c);
+        std::printf("  %-34s %s\n", channels.c_str(), layer.summary);
+    }
+}
 
 [[noreturn]] void fail(const std::string& message)
 {
@@ -133,6 +145,7 @@ Options parse_command_line(int argc, char** argv)
          {false,
           [&](const std::string&) {
               std::fputs(kUsage, stdout);
+              print_layers();
               std::exit(0);
           }}},
     };

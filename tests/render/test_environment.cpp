@@ -297,8 +297,8 @@ TEST_CASE("a camera ray that misses the medium sees the map behind it")
     d.lights.environment.radiance = RGB(2);
     d.render.spp                  = 4;
     Film film                     = render(make_scene(d), RenderOptions{0, false});
-    REQUIRE(film_mean(film.rgba, 0) == Approx(1));
-    REQUIRE(film_mean(film.rgba, 2) == Approx(4));
+    REQUIRE(film_mean(film.plane(Aov::beauty), 0) == Approx(1));
+    REQUIRE(film_mean(film.plane(Aov::beauty), 2) == Approx(4));
 }
 
 TEST_CASE("an environment map is read from an image file")

@@ -31,12 +31,10 @@ TEST_CASE("the same seed gives a bit-identical image for 1 and 2 threads")
     Scene scene = make_scene(small_cloud(24, 4));
     Film one    = render(scene, RenderOptions{1, false});
     Film two    = render(scene, RenderOptions{2, false});
-    REQUIRE(std::memcmp(one.rgba.data(), two.rgba.data(),
-                        one.rgba.size() * sizeof(float)) == 0);
-    REQUIRE(std::memcmp(one.indirect.data(), two.indirect.data(),
-                        one.indirect.size() * sizeof(RGB)) == 0);
-    REQUIRE(std::memcmp(one.gradient.data(), two.gradient.data(),
-                        one.gradient.size() * sizeof(Vec3)) == 0);
+    for (const AovLayer& layer : aov_layers()) {
+        INFO("layer " << layer.name);
+        REQUIRE(same_bits(one.plane(layer.id), two.plane(layer.id)));
+    }
 }
 
 TEST_CASE("a different seed gives a different image")
@@ -45,19 +43,19 @@ TEST_CASE("a different seed gives a different image")
     Film a        = render(make_scene(d), RenderOptions{0, false});
     d.render.seed = 2;
     Film b        = render(make_scene(d), RenderOptions{0, false});
-    REQUIRE(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) !=
-            0);
+    REQUIRE(!same_bits(a.plane(Aov::beauty), b.plane(Aov::beauty)));
 }
 
 TEST_CASE("beauty equals direct plus indirect in every pixel")
 {
     Film film = render(make_scene(small_cloud(20, 8)), RenderOptions{0, false});
     double indirect_total = 0;
-    for (size_t p = 0; p < film.direct.size(); ++p)
+    for (size_t p = 0; p < film.pixels(); ++p)
         for (int c = 0; c < 3; ++c) {
-            float sum = film.direct[p][c] + film.indirect[p][c];
-            REQUIRE(film.rgba[4 * p + c] == Approx(sum).epsilon(1e-5).margin(1e-6));
-            indirect_total += film.indirect[p][c];
+            float sum = film.value(Aov::direct, p, c) + film.value(Aov::indirect, p, c);
+            REQUIRE(film.value(Aov::beauty, p, c) ==
+                    Approx(sum).epsilon(1e-5).margin(1e-6));
+            indirect_total += film.value(Aov::indirect, p, c);
         }
     REQUIRE(indirect_total > 0); // multiple scattering is present at all
 }
@@ -75,16 +73,36 @@ TEST_CASE(
     Film single        = render(make_scene(d), RenderOptions{0, false});
     for (int c = 0; c < 3; ++c) {
         double single_mean = 0, direct_mean = 0, variance_sum = 0;
-        for (size_t p = 0; p < full.direct.size(); ++p) {
-            single_mean += single.rgba[4 * p + c];
-            direct_mean += full.direct[p][c];
-            variance_sum += single.variance[p][c];
+        for (size_t p = 0; p < full.pixels(); ++p) {
+            single_mean += single.value(Aov::beauty, p, c);
+            direct_mean += full.value(Aov::direct, p, c);
+            variance_sum += single.value(Aov::variance, p, c) +
+                            full.value(Aov::direct_variance, p, c);
         }
-        double n = double(full.direct.size());
-        // The two estimators have similar variance; that of the direct layer
-        // is not stored, so count the single-scattering one twice.
-        double se = std::sqrt(2 * variance_sum) / n;
+        double n  = double(full.pixels());
+        double se = std::sqrt(variance_sum) / n;
         REQUIRE(single_mean / n == Approx(direct_mean / n).margin(4 * se));
+    }
+}
+
+TEST_CASE("the two half buffers of each layer average to the layer")
+{
+    Film film = render(make_scene(small_cloud(16, 7)), RenderOptions{0, false});
+    const Aov layers[][3] = {{Aov::beauty, Aov::beauty_a, Aov::beauty_b},
+                             {Aov::direct, Aov::direct_a, Aov::direct_b},
+                             {Aov::indirect, Aov::indirect_a, Aov::indirect_b}};
+    for (const auto& [whole, a, b] : layers) {
+        INFO("layer " << aov_name(whole));
+        bool halves_differ = false;
+        for (size_t p = 0; p < film.pixels(); ++p)
+            for (int c = 0; c < 3; ++c) {
+                // 7 samples: 4 even ones in half a, 3 odd ones in half b.
+                float mean = (4 * film.value(a, p, c) + 3 * film.value(b, p, c)) / 7;
+                REQUIRE(mean ==
+                        Approx(film.value(whole, p, c)).epsilon(1e-5).margin(1e-6));
+                halves_differ |= film.value(a, p, c) != film.value(b, p, c);
+            }
+        REQUIRE(halves_differ);
     }
 }
 
@@ -92,19 +110,19 @@ TEST_CASE("mask, gradient and depth are set exactly where camera rays meet the m
 {
     Film film = render(make_scene(small_cloud(24, 4)), RenderOptions{0, false});
     int hits  = 0;
-    for (size_t p = 0; p < film.mask.size(); ++p) {
-        float len = film.gradient[p].length();
-        if (film.mask[p] == 0) {
+    for (size_t p = 0; p < film.pixels(); ++p) {
+        float len = film.rgb(Aov::gradient, p).length();
+        if (film.value(Aov::mask, p) == 0) {
             REQUIRE(len == 0);
-            REQUIRE(film.depth[p] == 0);
+            REQUIRE(film.value(Aov::depth, p) == 0);
         } else {
             ++hits;
             REQUIRE(len == Approx(1.0f).epsilon(1e-4));
-            REQUIRE(film.depth[p] > 2.0f); // camera is 3.2 from the centre
+            REQUIRE(film.value(Aov::depth, p) > 2.0f); // camera is 3.2 from the centre
         }
     }
     REQUIRE(hits > 0);
-    REQUIRE(hits < int(film.mask.size()));
+    REQUIRE(hits < int(film.pixels()));
 }
 
 TEST_CASE("a transparent background gives alpha equal to the medium's opacity")
@@ -112,10 +130,10 @@ TEST_CASE("a transparent background gives alpha equal to the medium's opacity")
     SceneDesc d          = small_cloud(16, 16);
     d.render.transparent = true;
     Film film            = render(make_scene(d), RenderOptions{0, false});
-    REQUIRE(film.rgba[3] == 0); // the corner sees only sky
+    REQUIRE(film.value(Aov::beauty, 0, 3) == 0); // the corner sees only sky
     float max_alpha = 0;
-    for (size_t p = 0; p < film.mask.size(); ++p)
-        max_alpha = std::max(max_alpha, film.rgba[4 * p + 3]);
+    for (size_t p = 0; p < film.pixels(); ++p)
+        max_alpha = std::max(max_alpha, film.value(Aov::beauty, p, 3));
     REQUIRE(max_alpha > 0.9f);
 }
 
@@ -137,12 +155,12 @@ TEST_CASE("flattening the deep output reproduces the flat beauty")
         for (int x = 0; x < film.width; ++x) {
             size_t p = film.index(x, y);
             for (int c = 0; c < 3; ++c) {
-                float expected = film.rgba[4 * p + c];
+                float expected = film.value(Aov::beauty, p, c);
                 REQUIRE(flat.getchannel(x, y, 0, r + c) ==
                         Approx(expected).epsilon(1e-3).margin(1e-6));
             }
             REQUIRE(flat.getchannel(x, y, 0, a) ==
-                    Approx(film.rgba[4 * p + 3]).epsilon(1e-3));
+                    Approx(film.value(Aov::beauty, p, 3)).epsilon(1e-3));
         }
     std::remove(path.c_str());
 }

@@ -1,6 +1,8 @@
 // Small scenes shared by the renderer tests.
 #pragma once
 
+#include <cstring>
+
 #include <catch2/catch.hpp>
 
 #include "render/procedural_scenes.h"
@@ -52,13 +54,22 @@ inline openvdb::FloatGrid::Ptr constant_cube_grid(int lo, int hi, float voxel,
 /// within 5 standard errors of their difference.
 inline void require_films_agree(const Film& a, const Film& b)
 {
-    REQUIRE(a.variance.size() == b.variance.size());
-    for (size_t p = 0; p < a.variance.size(); ++p)
+    REQUIRE(a.pixels() == b.pixels());
+    for (size_t p = 0; p < a.pixels(); ++p)
         for (int c = 0; c < 3; ++c) {
-            double se = std::sqrt(a.variance[p][c] + b.variance[p][c]);
+            double se =
+                std::sqrt(a.value(Aov::variance, p, c) + b.value(Aov::variance, p, c));
             INFO("pixel " << p << " channel " << c);
-            REQUIRE(std::abs(a.rgba[4 * p + c] - b.rgba[4 * p + c]) <= 5 * se + 1e-4);
+            REQUIRE(std::abs(a.value(Aov::beauty, p, c) - b.value(Aov::beauty, p, c)) <=
+                    5 * se + 1e-4);
         }
+}
+
+/// Whether two float planes are equal bit for bit.
+inline bool same_bits(const std::vector<float>& a, const std::vector<float>& b)
+{
+    return a.size() == b.size() &&
+           std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
 inline double film_mean(const std::vector<float>& rgba, int channel)

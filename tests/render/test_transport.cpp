@@ -66,8 +66,30 @@ TEST_CASE("an absorbing slab in front of a uniform sky renders as exp(-sigma_t d
     double p = std::exp(-sigma_t * 2.0),
            n = double(film.width) * film.height * d.render.spp;
     for (int c = 0; c < 3; ++c)
-        REQUIRE(film_mean(film.rgba, c) ==
+        REQUIRE(film_mean(film.plane(Aov::beauty), c) ==
                 Approx(p).margin(4 * std::sqrt(p * (1 - p) / n)));
+}
+
+TEST_CASE("the half buffers of a Bernoulli slab differ by their analytic variance")
+{
+    // Every sample is 1 (it crossed the slab) or 0, with p = exp(-2 sigma_t):
+    // a - b of the two halves of n samples has variance 4 p (1 - p) / n, so
+    // the sum over pixels of (a - b)^2 over that is chi-square with one
+    // degree of freedom per pixel.
+    const float sigma_t = 1.2f;
+    SceneDesc d         = homogeneous_box_scene(sigma_t, RGB(0), 0);
+    d.camera            = telephoto_camera(24);
+    d.render.spp        = 64;
+    Film film           = render(make_scene(d), RenderOptions{0, false});
+    const double p      = std::exp(-sigma_t * 2.0);
+    const double var    = 4 * p * (1 - p) / d.render.spp;
+    double chi2         = 0;
+    for (size_t px = 0; px < film.pixels(); ++px) {
+        double diff = film.value(Aov::beauty_a, px) - film.value(Aov::beauty_b, px);
+        chi2 += diff * diff / var;
+    }
+    const double dof = double(film.pixels());
+    REQUIRE(std::abs(chi2 - dof) <= 4 * std::sqrt(2 * dof));
 }
 
 TEST_CASE("white furnace: an albedo-1 cloud under a uniform sky is the sky everywhere")
@@ -82,14 +104,15 @@ TEST_CASE("white furnace: an albedo-1 cloud under a uniform sky is the sky every
     d.render.spp                     = 256;
     Film film                        = render(make_scene(d), RenderOptions{0, false});
     double mean_variance             = 0;
-    for (const RGB& v : film.variance)
-        mean_variance += v.x;
-    mean_variance /= double(film.variance.size());
-    double image_se = std::sqrt(mean_variance / double(film.variance.size()));
-    REQUIRE(film_mean(film.rgba, 0) == Approx(0.7).margin(5 * image_se + 1e-4));
-    for (size_t p = 0; p < film.variance.size(); ++p) {
-        double sigma = std::sqrt(film.variance[p].x);
-        REQUIRE(std::abs(film.rgba[4 * p] - 0.7) <= 6 * sigma + 1e-4);
+    for (size_t p = 0; p < film.pixels(); ++p)
+        mean_variance += film.value(Aov::variance, p);
+    mean_variance /= double(film.pixels());
+    double image_se = std::sqrt(mean_variance / double(film.pixels()));
+    REQUIRE(film_mean(film.plane(Aov::beauty), 0) ==
+            Approx(0.7).margin(5 * image_se + 1e-4));
+    for (size_t p = 0; p < film.pixels(); ++p) {
+        double sigma = std::sqrt(film.value(Aov::variance, p));
+        REQUIRE(std::abs(film.value(Aov::beauty, p) - 0.7) <= 6 * sigma + 1e-4);
     }
 }
 

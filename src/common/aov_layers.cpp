@@ -1,0 +1,127 @@
+#include "common/aov_layers.h"
+
+#include <cassert>
+
+namespace gk {
+
+const std::vector<AovLayer>& aov_layers()
+{
+    static const std::vector<AovLayer> layers = {
+        {Aov::beauty, "", {"R", "G", "B", "A"}, true, true, "beauty = direct + indirect"},
+        {Aov::direct,
+         "direct",
+         {"R", "G", "B"},
+         true,
+         true,
+         "after exactly one scattering event, plus the environment seen through the "
+         "medium"},
+        {Aov::indirect,
+         "indirect",
+         {"R", "G", "B"},
+         true,
+         true,
+         "after two or more scattering events"},
+        {Aov::mask,
+         "mask",
+         {"Y"},
+         true,
+         false,
+         "fraction of camera samples that meet the medium's surface"},
+        {Aov::gradient,
+         "gradient",
+         {"X", "Y", "Z"},
+         false,
+         false,
+         "unit density gradient at the surface, world space"},
+        {Aov::depth, "depth", {"Z"}, false, false, "distance to the surface"},
+        {Aov::variance,
+         "variance",
+         {"R", "G", "B"},
+         false,
+         false,
+         "variance of the pixel mean of the beauty"},
+        {Aov::direct_variance,
+         "direct_variance",
+         {"R", "G", "B"},
+         false,
+         false,
+         "variance of the pixel mean of the direct layer"},
+        {Aov::indirect_variance,
+         "indirect_variance",
+         {"R", "G", "B"},
+         false,
+         false,
+         "variance of the pixel mean of the indirect layer"},
+        {Aov::beauty_a,
+         "beauty_a",
+         {"R", "G", "B"},
+         true,
+         false,
+         "mean of the even-numbered samples' beauty"},
+        {Aov::beauty_b,
+         "beauty_b",
+         {"R", "G", "B"},
+         true,
+         false,
+         "mean of the odd-numbered samples' beauty"},
+        {Aov::direct_a,
+         "direct_a",
+         {"R", "G", "B"},
+         true,
+         false,
+         "direct light of the even-numbered samples"},
+        {Aov::direct_b,
+         "direct_b",
+         {"R", "G", "B"},
+         true,
+         false,
+         "direct light of the odd-numbered samples"},
+        {Aov::indirect_a,
+         "indirect_a",
+         {"R", "G", "B"},
+         true,
+         false,
+         "indirect light of the even-numbered samples"},
+        {Aov::indirect_b,
+         "indirect_b",
+         {"R", "G", "B"},
+         true,
+         false,
+         "indirect light of the odd-numbered samples"},
+        {Aov::guide_direct,
+         "guide_direct",
+         {"R", "G", "B"},
+         false,
+         false,
+         "noise-free single-scattering estimate of the direct layer"},
+        {Aov::guide_indirect,
+         "guide_indirect",
+         {"R", "G", "B"},
+         false,
+         false,
+         "noise-free multiple-scattering approximation of the indirect layer"},
+        {Aov::optical_depth,
+         "optical_depth",
+         {"Y"},
+         false,
+         false,
+         "optical depth through the medium along the camera ray"},
+    };
+    return layers;
+}
+
+const AovLayer& aov_layer(Aov id)
+{
+    const AovLayer& layer = aov_layers()[size_t(id)];
+    assert(layer.id == id); // the table is in enum order
+    return layer;
+}
+
+std::string aov_channel_name(Aov id, int channel)
+{
+    const AovLayer& layer = aov_layer(id);
+    const std::string c   = layer.channels[size_t(channel)];
+    return *layer.name ? std::string(layer.name) + "." + c : c;
+}
+
+} // namespace gk

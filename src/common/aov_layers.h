@@ -1,0 +1,57 @@
+// The one list of the layers gkrender writes and gkdenoise reads: name,
+// channels, colour or data, flat or deep. Film, both EXR writers and
+// gkdenoise's layer lookup all read this table; docs/aovs.md describes each.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace gk {
+
+enum class Aov {
+    beauty,
+    direct,
+    indirect,
+    mask,
+    gradient,
+    depth,
+    variance,
+    direct_variance,
+    indirect_variance,
+    beauty_a,
+    beauty_b,
+    direct_a,
+    direct_b,
+    indirect_a,
+    indirect_b,
+    guide_direct,
+    guide_indirect,
+    optical_depth,
+    count
+};
+
+struct AovLayer {
+    Aov id;
+    const char* name; // EXR layer prefix; "" is the unprefixed beauty
+    std::vector<const char*> channels;
+    bool colour; // radiance, half under --half; data layers stay float
+    bool deep;   // also written (per deep sample) to the deep file
+    const char* summary;
+};
+
+/// Every layer, in file order.
+const std::vector<AovLayer>& aov_layers();
+const AovLayer& aov_layer(Aov id);
+inline const char* aov_name(Aov id)
+{
+    return aov_layer(id).name;
+}
+inline int aov_channel_count(Aov id)
+{
+    return int(aov_layer(id).channels.size());
+}
+
+/// "layer.channel", or "channel" for the unprefixed beauty.
+std::string aov_channel_name(Aov id, int channel);
+
+} // namespace gk

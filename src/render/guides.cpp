@@ -1,0 +1,389 @@
+#include "guides.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+namespace gk {
+
+namespace {
+
+/// Cubic cells over the medium's box with cell-centred values, x fastest.
+struct CoarseGrid {
+    Vec3 origin{0}; // the box's min corner
+    float cell = 1; // edge length
+    int n[3]   = {1, 1, 1};
+
+    size_t count() const { return size_t(n[0]) * n[1] * n[2]; }
+    size_t index(int i, int j, int k) const { return (size_t(k) * n[1] + j) * n[0] + i; }
+    Vec3 centre(int i, int j, int k) const
+    {
+        return origin + Vec3(i + 0.5f, j + 0.5f, k + 0.5f) * cell;
+    }
+};
+
+CoarseGrid make_grid(const Box3& box, int cells_on_longest_axis)
+{
+    CoarseGrid g;
+    const Vec3 size = box.size();
+    g.cell          = std::max({size.x, size.y, size.z}) / float(cells_on_longest_axis);
+    for (int a = 0; a < 3; ++a)
+        g.n[a] = std::max(1, int(std::ceil(size[a] / g.cell)));
+    g.origin = box.min;
+    return g;
+}
+
+/// Trilinear interpolation of the `stride` interleaved values per cell at world
+/// point p, clamped to the edge cells; adds weight * value into out.
+void trilinear(const CoarseGrid& g, const std::vector<float>& values, int stride,
+               const Vec3& p, float* out)
+{
+    int i0[3];
+    float f[3];
+    for (int a = 0; a < 3; ++a) {
+        const float u =
+            std::clamp((p[a] - g.origin[a]) / g.cell - 0.5f, 0.0f, float(g.n[a] - 1));
+        i0[a] = std::min(int(u), std::max(0, g.n[a] - 2));
+        f[a]  = g.n[a] > 1 ? u - float(i0[a]) : 0.0f;
+    }
+    for (int s = 0; s < stride; ++s)
+        out[s] = 0;
+    for (int corner = 0; corner < 8; ++corner) {
+        int idx[3];
+        float w = 1;
+        for (int a = 0; a < 3; ++a) {
+            const int bit = (corner >> a) & 1;
+            idx[a]        = std::min(i0[a] + bit, g.n[a] - 1);
+            w *= bit ? f[a] : 1 - f[a];
+        }
+        if (w == 0) continue;
+        const float* v = &values[g.index(idx[0], idx[1], idx[2]) * size_t(stride)];
+        for (int s = 0; s < stride; ++s)
+            out[s] += w * v[s];
+    }
+}
+
+/// Where a cell's upstream point lies for a sweep along w: one slice back
+/// along the dominant axis, bilinearly between four cells of that slice.
+/// Cells outside the grid take the caller's boundary value.
+struct Upstream {
+    long corner[4]; // cell indices, -1 outside the grid
+    float weight[4];
+    float distance; // from the upstream point to the cell centre
+
+    float sample(const std::vector<float>& field, float boundary) const
+    {
+        float v = 0;
+        for (int k = 0; k < 4; ++k)
+            v += weight[k] * (corner[k] >= 0 ? field[size_t(corner[k])] : boundary);
+        return v;
+    }
+};
+
+/// Visits every cell so that its upstream slice (against the travel direction
+/// w) is done before it: visit(cell, upstream). Cells of a slice run in
+/// parallel. This is the semi-Lagrangian plane sweep of discrete ordinates.
+template <class Visit>
+void sweep(const CoarseGrid& g, const Vec3& w, const Visit& visit)
+{
+    int a = 0;
+    for (int k = 1; k < 3; ++k)
+        if (std::abs(w[k]) > std::abs(w[a])) a = k;
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const int step     = w[a] > 0 ? 1 : -1;
+    const float inv_wa = 1.0f / std::abs(w[a]);
+    // Offset of the upstream point, in cells, along b and c: within [-1, 1].
+    const float ob = -w[b] * inv_wa, oc = -w[c] * inv_wa;
+    const int fb = int(std::floor(ob)), fc = int(std::floor(oc));
+    const float tb = ob - float(fb), tc = oc - float(fc);
+    const float distance = g.cell * inv_wa;
+    for (int s = 0; s < g.n[a]; ++s) {
+        const int ia = step > 0 ? s : g.n[a] - 1 - s;
+        tbb::parallel_for(tbb::blocked_range<int>(0, g.n[c]), [&](const auto& rows) {
+            for (int ic = rows.begin(); ic < rows.end(); ++ic)
+                for (int ib = 0; ib < g.n[b]; ++ib) {
+                    int coord[3];
+                    coord[a] = ia, coord[b] = ib, coord[c] = ic;
+                    const size_t cell = g.index(coord[0], coord[1], coord[2]);
+                    Upstream up;
+                    up.distance = distance;
+                    for (int k = 0; k < 4; ++k) {
+                        const int jb = ib + fb + (k & 1), jc = ic + fc + (k >> 1);
+                        const int ja = ia - step;
+                        up.weight[k] = ((k & 1) ? tb : 1 - tb) * ((k >> 1) ? tc : 1 - tc);
+                        const bool inside = ja >= 0 && ja < g.n[a] && jb >= 0 &&
+                                            jb < g.n[b] && jc >= 0 && jc < g.n[c];
+                        int u[3];
+                        u[a] = ja, u[b] = jb, u[c] = jc;
+                        up.corner[k] = inside ? long(g.index(u[0], u[1], u[2])) : -1;
+                    }
+                    visit(cell, up);
+                }
+        });
+    }
+}
+
+/// A light as the guides see it: a direction of travel and the irradiance
+/// it brings. The environment becomes six of these, one per cube face.
+struct GuideLight {
+    Vec3 direction; // unit: the way the light travels
+    RGB irradiance;
+};
+
+std::vector<GuideLight> guide_lights(const Lights& lights)
+{
+    std::vector<GuideLight> out;
+    for (const DirectionalLight& d : lights.directional)
+        out.push_back({d.direction, d.irradiance});
+    if (!lights.environment.present) return out;
+    // The environment's radiance integrated over each cube face's solid angle,
+    // by a Fibonacci lattice of directions (deterministic, nearly uniform).
+    RGB face[6]               = {RGB(0), RGB(0), RGB(0), RGB(0), RGB(0), RGB(0)};
+    constexpr int kDirections = 4096;
+    const float golden        = kPi * (3 - std::sqrt(5.0f));
+    for (int i = 0; i < kDirections; ++i) {
+        const float z = 1 - (2 * i + 1) / float(kDirections);
+        const float r = std::sqrt(std::max(0.0f, 1 - z * z));
+        const Vec3 w(r * std::cos(golden * i), r * std::sin(golden * i), z);
+        int axis = 0;
+        for (int k = 1; k < 3; ++k)
+            if (std::abs(w[k]) > std::abs(w[axis])) axis = k;
+        face[2 * axis + (w[axis] < 0)] +=
+            lights.environment.eval(w) * (4 * kPi / kDirections);
+    }
+    for (int f = 0; f < 6; ++f) {
+        Vec3 towards(0);
+        towards[f / 2] = (f & 1) ? -1.0f : 1.0f;
+        out.push_back({-towards, face[f]}); // light from that face travels inwards
+    }
+    return out;
+}
+
+/// Extinction averaged over 2^3 points per cell.
+template <class MediumT>
+std::vector<float> extinction_grid(const MediumT& medium, const CoarseGrid& g)
+{
+    std::vector<float> sigma(g.count());
+    tbb::parallel_for(tbb::blocked_range<int>(0, g.n[2]), [&](const auto& slabs) {
+        auto sampler = medium.sampler();
+        for (int k = slabs.begin(); k < slabs.end(); ++k)
+            for (int j = 0; j < g.n[1]; ++j)
+                for (int i = 0; i < g.n[0]; ++i) {
+                    const Vec3 c = g.centre(i, j, k);
+                    float sum    = 0;
+                    for (int s = 0; s < 8; ++s) {
+                        const Vec3 offset((s & 1) ? 0.25f : -0.25f,
+                                          (s & 2) ? 0.25f : -0.25f,
+                                          (s & 4) ? 0.25f : -0.25f);
+                        sum += sampler.sigma_t(c + offset * g.cell);
+                    }
+                    sigma[g.index(i, j, k)] = sum / 8;
+                }
+    });
+    return sigma;
+}
+
+/// Transmittance from every cell centre to a light travelling along w,
+/// by trapezoidal optical depth between a cell and its upstream point.
+std::vector<float> light_transmittance(const CoarseGrid& g,
+                                       const std::vector<float>& sigma, const Vec3& w)
+{
+    std::vector<float> t(g.count(), 1.0f);
+    sweep(g, w, [&](size_t cell, const Upstream& up) {
+        const float tau = 0.5f * (sigma[cell] + up.sample(sigma, 0.0f)) * up.distance;
+        t[cell]         = up.sample(t, 1.0f) * std::exp(-tau);
+    });
+    return t;
+}
+
+/// The fluence of the light emitted by `emission` (isotropic radiance per unit
+/// length, one channel), transported along the six axis directions: the
+/// discrete-ordinates S6 sweep. Radiance along each ordinate is integrated
+/// exactly over a cell of constant extinction.
+std::vector<float> sweep_fluence(const CoarseGrid& g, const std::vector<float>& sigma,
+                                 const std::vector<float>& emission)
+{
+    std::vector<float> fluence(g.count(), 0.0f), radiance(g.count());
+    constexpr float kSolidAngle = 4 * kPi / 6;
+    for (int d = 0; d < 6; ++d) {
+        Vec3 w(0);
+        w[d / 2] = (d & 1) ? -1.0f : 1.0f;
+        sweep(g, w, [&](size_t cell, const Upstream& up) {
+            const float tau   = sigma[cell] * up.distance;
+            const float trans = std::exp(-tau);
+            const float gain  = tau > 1e-4f ? (1 - trans) / sigma[cell] : up.distance;
+            radiance[cell]    = up.sample(radiance, 0.0f) * trans + emission[cell] * gain;
+        });
+        for (size_t i = 0; i < g.count(); ++i)
+            fluence[i] += kSolidAngle * radiance[i];
+    }
+    return fluence;
+}
+
+/// Fluence of light that has scattered at least once, per channel:
+/// `orders` sweeps of isotropic scattering, then the geometric series of the
+/// last two orders' ratio as the tail (the diffusion regime, where each order
+/// is a near-constant fraction of the one before).
+std::vector<float> multiple_scattering_fluence(const CoarseGrid& g,
+                                               const std::vector<float>& sigma,
+                                               const std::vector<float>& uncollided,
+                                               const RGB& albedo, int orders)
+{
+    const size_t n = g.count();
+    std::vector<float> total(3 * n, 0.0f);
+    for (int c = 0; c < 3; ++c) {
+        std::vector<float> emission(n), fluence(n), previous;
+        for (size_t i = 0; i < n; ++i)
+            emission[i] = albedo[c] * sigma[i] * uncollided[3 * i + c] / (4 * kPi);
+        double last_sum = 0, before_sum = 0;
+        for (int k = 1; k <= orders; ++k) {
+            fluence    = sweep_fluence(g, sigma, emission);
+            double sum = 0;
+            for (size_t i = 0; i < n; ++i) {
+                total[3 * i + c] += fluence[i];
+                sum += fluence[i];
+                emission[i] = albedo[c] * sigma[i] * fluence[i] / (4 * kPi);
+            }
+            before_sum = last_sum;
+            last_sum   = sum;
+        }
+        const double ratio =
+            before_sum > 0 ? std::clamp(last_sum / before_sum, 0.0, 0.95) : 0.0;
+        const float tail = float(ratio / (1 - ratio));
+        for (size_t i = 0; i < n; ++i)
+            total[3 * i + c] += tail * fluence[i];
+    }
+    return total;
+}
+
+/// Per cell: the transmittance to each light, then the multiple-scattering
+/// fluence RGB, interleaved so that one trilinear stencil reads them all.
+struct GuideField {
+    CoarseGrid grid;
+    std::vector<GuideLight> lights;
+    std::vector<float> values;
+    int stride() const { return int(lights.size()) + 3; }
+};
+
+template <class MediumT>
+GuideField guide_field(const MediumT& medium, const Lights& lights,
+                       const GuideSettings& settings)
+{
+    GuideField f;
+    f.grid                         = make_grid(medium.bounds(), settings.grid_cells);
+    f.lights                       = guide_lights(lights);
+    const size_t n                 = f.grid.count();
+    const std::vector<float> sigma = extinction_grid(medium, f.grid);
+    std::vector<float> uncollided(3 * n, 0.0f);
+    std::vector<std::vector<float>> transmittance;
+    for (const GuideLight& l : f.lights) {
+        transmittance.push_back(light_transmittance(f.grid, sigma, l.direction));
+        for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < 3; ++c)
+                uncollided[3 * i + c] += l.irradiance[c] * transmittance.back()[i];
+    }
+    const std::vector<float> scattered = multiple_scattering_fluence(
+        f.grid, sigma, uncollided, medium.albedo(), settings.scattering_orders);
+    const int stride = f.stride();
+    f.values.resize(n * size_t(stride));
+    for (size_t i = 0; i < n; ++i) {
+        float* v = &f.values[i * size_t(stride)];
+        for (size_t l = 0; l < f.lights.size(); ++l)
+            v[l] = transmittance[l][i];
+        for (int c = 0; c < 3; ++c)
+            v[f.lights.size() + c] = scattered[3 * i + c];
+    }
+    return f;
+}
+
+struct PixelGuides {
+    RGB direct{0}, indirect{0};
+    float optical_depth = 0;
+};
+
+/// Quadrature along one camera ray: each step of constant extinction scatters
+/// T (1 - exp(-sigma dt)) albedo of the light arriving there.
+template <class MediumT>
+PixelGuides trace_guides(const MediumT& medium, typename MediumT::Sampler& sampler,
+                         const GuideField& field, const Lights& lights,
+                         bool background_visible, const Ray& ray)
+{
+    PixelGuides out;
+    const size_t num_lights = field.lights.size();
+    std::vector<RGB> phase_irradiance(num_lights);
+    for (size_t l = 0; l < num_lights; ++l)
+        phase_irradiance[l] =
+            field.lights[l].irradiance *
+            medium.phase().eval(-ray.direction, -field.lights[l].direction);
+    const RGB albedo = medium.albedo();
+    const float step = 0.25f * field.grid.cell;
+    float values[64];
+    float transmittance = 1;
+    float t0, t1;
+    if (intersect_box(medium.bounds(), ray, kInfty, t0, t1)) {
+        auto walk = sampler.along(ray);
+        walk.for_each_majorant(t0, t1, [&](const MajorantSegment& seg) {
+            if (!(seg.sigma_maj > 0)) return true;
+            for (float t = seg.t0; t < seg.t1; t += step) {
+                const float dt    = std::min(step, seg.t1 - t);
+                const float sigma = walk.sigma_t(t + 0.5f * dt);
+                const float tau   = sigma * dt;
+                if (tau <= 0) continue;
+                trilinear(field.grid, field.values, field.stride(), ray.at(t + 0.5f * dt),
+                          values);
+                const float scattered = transmittance * (1 - std::exp(-tau));
+                RGB in_direct(0);
+                for (size_t l = 0; l < num_lights; ++l)
+                    in_direct += phase_irradiance[l] * values[l];
+                const RGB in_indirect(values[num_lights], values[num_lights + 1],
+                                      values[num_lights + 2]);
+                out.direct += albedo * in_direct * scattered;
+                out.indirect += albedo * in_indirect * (scattered / (4 * kPi));
+                out.optical_depth += tau;
+                transmittance *= std::exp(-tau);
+                // Nothing behind this point can change the guides visibly.
+                if (transmittance < 1e-4f) return false;
+            }
+            return true;
+        });
+    }
+    if (background_visible && lights.environment.present)
+        out.direct += lights.environment.eval(ray.direction) * transmittance;
+    return out;
+}
+
+} // namespace
+
+void render_guides(const Scene& scene, const GuideSettings& settings, Film& film)
+{
+    tbb::task_arena arena(settings.threads > 0 ? settings.threads
+                                               : tbb::task_arena::automatic);
+    arena.execute([&] {
+        std::visit(
+            [&](const auto& medium) {
+                const GuideField field = guide_field(medium, scene.lights, settings);
+                if (field.stride() > 64)
+                    throw std::runtime_error("the guides support at most 61 lights");
+                const bool background = !scene.render.transparent;
+                tbb::parallel_for(
+                    tbb::blocked_range<int>(0, film.height), [&](const auto& rows) {
+                        auto sampler = medium.sampler();
+                        for (int y = rows.begin(); y < rows.end(); ++y)
+                            for (int x = 0; x < film.width; ++x) {
+                                const Ray ray =
+                                    scene.camera.generate_ray(x + 0.5f, y + 0.5f);
+                                const PixelGuides g =
+                                    trace_guides(medium, sampler, field, scene.lights,
+                                                 background, ray);
+                                const size_t p = film.index(x, y);
+                                film.set_rgb(Aov::guide_direct, p, g.direct);
+                                film.set_rgb(Aov::guide_indirect, p, g.indirect);
+                                film.at(Aov::optical_depth, p)[0] = g.optical_depth;
+                            }
+                    });
+            },
+            scene.medium);
+    });
+}
+
+} // namespace gk

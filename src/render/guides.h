@@ -1,0 +1,29 @@
+// Noise-free guides for the denoiser, computed deterministically from the
+// scene rather than from the random walk (docs/aovs.md):
+//   guide_direct    single scattering by quadrature along the camera ray:
+//                   transmittance x sigma_s x phase x transmittance to each
+//                   light, plus the background seen through the medium;
+//   guide_indirect  the same quadrature over a multiple-scattering fluence
+//                   from a few orders of discrete-ordinates sweeps on a
+//                   coarse grid, plus a geometric tail;
+//   optical_depth   along the camera ray.
+// They are biased approximations by design: the denoiser regresses the noisy
+// layers on them, which absorbs scale and offset, so only their shape has to
+// be right.
+#pragma once
+
+#include "film.h"
+#include "scene.h"
+
+namespace gk {
+
+struct GuideSettings {
+    int grid_cells        = 64; // coarse grid cells along the medium's longest axis
+    int scattering_orders = 6;  // orders of the sweeps before the geometric tail
+    int threads           = 0;  // 0: all hardware threads
+};
+
+/// Writes guide_direct, guide_indirect and optical_depth of every pixel.
+void render_guides(const Scene& scene, const GuideSettings& settings, Film& film);
+
+} // namespace gk

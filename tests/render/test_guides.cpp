@@ -1,0 +1,81 @@
+// The noise-free guides against analytic single scattering and optical
+// depth, and against the Monte Carlo layers they stand for.
+#include <catch2/catch.hpp>
+
+#include "render/guides.h"
+#include "test_scenes.h"
+
+using namespace gk;
+using namespace gk::test;
+
+namespace {
+
+/// Pearson correlation of one channel of two layers over all pixels.
+double correlation(const Film& f, Aov a, Aov b, int channel)
+{
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    const double n = double(f.pixels());
+    for (size_t p = 0; p < f.pixels(); ++p) {
+        double x = f.value(a, p, channel), y = f.value(b, p, channel);
+        sa += x, sb += y, saa += x * x, sbb += y * y, sab += x * y;
+    }
+    double cov = sab / n - sa * sb / (n * n);
+    return cov / std::sqrt((saa / n - sa * sa / (n * n)) * (sbb / n - sb * sb / (n * n)));
+}
+
+/// A box lit by a sun shining the way the camera looks, with no sky.
+SceneDesc sunlit_box(float sigma_t, float albedo, float g)
+{
+    SceneDesc d          = homogeneous_box_scene(sigma_t, RGB(albedo), g);
+    d.lights.environment = {};
+    d.lights.directional = {{Vec3(0, 0, -1), RGB(2.0f)}};
+    d.render.spp         = 2;
+    return d;
+}
+
+} // namespace
+
+TEST_CASE("the direct guide of a homogeneous box is its analytic single scattering")
+{
+    // Light enters through the face the camera looks into, so a point at depth
+    // t is lit through t of medium: L = E p(pi) albedo (1 - exp(-2 sigma_t d)) / 2.
+    const float sigma_t = 1.0f, albedo = 0.8f, g = 0.3f, depth = 2.0f;
+    Film film =
+        render(make_scene(sunlit_box(sigma_t, albedo, g)), RenderOptions{0, false});
+    const double backscatter = (1 - g * g) / (4 * kPi * std::pow(1 + g, 3.0));
+    const double expected =
+        2.0 * backscatter * albedo * (1 - std::exp(-2 * sigma_t * depth)) / 2;
+    for (size_t p = 0; p < film.pixels(); ++p)
+        REQUIRE(film.value(Aov::guide_direct, p) == Approx(expected).epsilon(0.02));
+}
+
+TEST_CASE("the optical-depth guide is sigma_t times the path length")
+{
+    Film film = render(make_scene(sunlit_box(1.5f, 0.5f, 0)), RenderOptions{0, false});
+    for (size_t p = 0; p < film.pixels(); ++p)
+        REQUIRE(film.value(Aov::optical_depth, p) == Approx(1.5 * 2.0).epsilon(1e-3));
+}
+
+TEST_CASE("without scattering there is no indirect guide, with it there is")
+{
+    Film black = render(make_scene(sunlit_box(1.0f, 0.0f, 0)), RenderOptions{0, false});
+    Film grey  = render(make_scene(sunlit_box(1.0f, 0.9f, 0)), RenderOptions{0, false});
+    for (size_t p = 0; p < black.pixels(); ++p) {
+        REQUIRE(black.value(Aov::guide_indirect, p) == 0);
+        REQUIRE(grey.value(Aov::guide_indirect, p) > 0);
+    }
+}
+
+TEST_CASE("the guides follow the rendered direct and indirect light of the cloud")
+{
+    SceneDesc d        = builtin_scene("cloud");
+    d.medium.grid_data = make_builtin_grid("cloud", 40);
+    d.camera.width = d.camera.height = 32;
+    d.render.spp                     = 256;
+    Film film                        = render(make_scene(d), RenderOptions{0, false});
+    for (int c = 0; c < 3; ++c) {
+        INFO("channel " << c);
+        CHECK(correlation(film, Aov::guide_direct, Aov::direct, c) > 0.99);
+        CHECK(correlation(film, Aov::guide_indirect, Aov::indirect, c) > 0.9);
+    }
+}
