@@ -10,11 +10,14 @@ using namespace gkf;
 
 enum Param { kRadius, kSigmaD, kSigmaL };
 
-const gkd_param_desc kParams[] = {
+constexpr gkd_param_desc kParams[] = {
     radius_param(),
     sigma_d_param(2.0),
     sigma_l_param(20.0),
 };
+static_assert(param_at(kParams, kRadius, "radius"));
+static_assert(param_at(kParams, kSigmaD, "sigma_d"));
+static_assert(param_at(kParams, kSigmaL, "sigma_l"));
 
 const char kHelp[] =
     "w(x,y) = wD * wL with wD = exp(-|x-y|^2 / 2 sigma_d^2) and\n"
@@ -28,18 +31,19 @@ const char kHelp[] =
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "bilateral", [job](int radius) {
-        const Planes3 lab =
-            deinterleave(job->lab, job->width, job->height, padding_for_radius(radius));
+        const Planes3 lab = deinterleave(input_pixels(job, 0), job->width, job->height,
+                                         padding_for_radius(radius));
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         const BilateralKernel kernel(lab, job->params[kSigmaL]);
-        filter_window_symmetric(kernel, lab, spatial, job->out, job->nthreads);
+        filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
+                                job->nthreads);
         return 0;
     });
 }
 
 const gkd_filter_plugin kPlugin =
     describe_plugin("bilateral", "bilateral filter (Tomasi & Manduchi 1998) on CIE Lab",
-                    kHelp, kParams, false, run);
+                    kHelp, kParams, kLabLayer, kLabLayer, GKD_FILTER_MEDIUM_ONLY, run);
 
 } // namespace
 

@@ -18,52 +18,100 @@ namespace gkf {
     "weights renormalise over the pixels inside it; nothing is mirrored or "             \
     "extended. A window larger than the image is an error."
 
+/// A parameter's descriptor (struct_size set, the rest as given).
+constexpr gkd_param_desc param(const char* name, gkd_param_type type,
+                               double default_value, double min_value, double max_value,
+                               bool min_exclusive, const char* help)
+{
+    return {sizeof(gkd_param_desc), name, type, default_value, min_value, max_value,
+            min_exclusive ? 1 : 0,  help};
+}
+
 /// The `radius` parameter every window filter declares first.
 constexpr gkd_param_desc radius_param()
 {
-    return {"radius",
-            GKD_PARAM_INT,
-            6.0,
-            1.0,
-            32.0,
-            0,
-            "window half-width n: the window is (2n+1)x(2n+1) pixels (6 = 13x13)"};
+    return param("radius", GKD_PARAM_INT, 6.0, 1.0, 32.0, false,
+                 "window half-width n: the window is (2n+1)x(2n+1) pixels (6 = 13x13)");
 }
 
 /// The domain (spatial) sigma of a bilateral-type filter.
 constexpr gkd_param_desc sigma_d_param(double default_pixels)
 {
-    return {"sigma_d",
-            GKD_PARAM_FLOAT,
-            default_pixels,
-            0.0,
-            64.0,
-            1,
-            "domain sigma: spatial Gaussian, in pixels"};
+    return param("sigma_d", GKD_PARAM_FLOAT, default_pixels, 0.0, 64.0, true,
+                 "domain sigma: spatial Gaussian, in pixels");
 }
 
 /// The range sigma of a bilateral-type filter. Lab distances are at most a
 /// few hundred, so 1e6 is as good as infinity (a plain Gaussian blur).
 constexpr gkd_param_desc sigma_l_param(double default_delta_e)
 {
-    return {"sigma_l",
-            GKD_PARAM_FLOAT,
-            default_delta_e,
-            0.0,
-            1e6,
-            1,
-            "range sigma: Gaussian of the Lab distance Delta E*ab, in L* units"};
+    return param("sigma_l", GKD_PARAM_FLOAT, default_delta_e, 0.0, 1e6, true,
+                 "range sigma: Gaussian of the Lab distance Delta E*ab, in L* units");
 }
 
-/// The descriptor of a plugin, its parameter count taken from the table.
+/// A layer the plugin reads or writes (see the list in filter_plugin.h).
+constexpr gkd_layer_desc layer(const char* name, int channels, int flags = 0)
+{
+    return {sizeof(gkd_layer_desc), name, channels, flags};
+}
+
+/// What the paper's four filters read and write: the indirect light in Lab.
+constexpr gkd_layer_desc kLabLayer[] = {layer("indirect_lab", 3)};
+
+constexpr bool same_name(const char* a, const char* b)
+{
+    while (*a && *a == *b)
+        ++a, ++b;
+    return *a == *b;
+}
+
+/// For static_assert: the parameter at `index` of `params` is `name`, so an
+/// enum of parameter indices cannot drift from the table.
 template <size_t N>
+constexpr bool param_at(const gkd_param_desc (&params)[N], size_t index, const char* name)
+{
+    return index < N && same_name(params[index].name, name);
+}
+
+/// The descriptor of a plugin, its table sizes taken from the tables.
+template <size_t NP, size_t NI, size_t NO>
 constexpr gkd_filter_plugin
 describe_plugin(const char* name, const char* summary, const char* help,
-                const gkd_param_desc (&params)[N], bool needs_gradient,
+                const gkd_param_desc (&params)[NP], const gkd_layer_desc (&inputs)[NI],
+                const gkd_layer_desc (&outputs)[NO], int flags,
                 int (*run)(const gkd_filter_job*))
 {
-    return {GKD_FILTER_API_VERSION, name, summary, help, int(N), params,
-            needs_gradient ? 1 : 0, run};
+    return {sizeof(gkd_filter_plugin),
+            GKD_FILTER_API_VERSION,
+            name,
+            summary,
+            help,
+            int(NP),
+            params,
+            int(NI),
+            inputs,
+            int(NO),
+            outputs,
+            flags,
+            run};
+}
+
+/// The pixels of input `index` (descriptor order); null for an absent optional one.
+inline const float* input_pixels(const gkd_filter_job* job, int index)
+{
+    return job->inputs[index].pixels;
+}
+
+/// The pixels of output `index` (descriptor order).
+inline float* output_pixels(const gkd_filter_job* job, int index)
+{
+    return job->outputs[index].pixels;
+}
+
+/// Reports progress; true when the host asks the plugin to stop.
+inline bool cancelled(const gkd_filter_job* job, double fraction)
+{
+    return job->progress && job->progress(job->progress_context, fraction) != 0;
 }
 
 /// Writes a printf-style message into job->error and returns 1, so that
@@ -76,7 +124,7 @@ inline int fail(const gkd_filter_job* job, const char* format, ...)
         std::vsnprintf(job->error, job->error_size, format, args);
         va_end(args);
     }
-    return 1;
+    return GKD_RUN_FAILED;
 }
 
 /// The issue asks for a window larger than the image to be refused rather

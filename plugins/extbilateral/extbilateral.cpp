@@ -15,13 +15,17 @@ enum Param { kRadius, kSigmaD, kSigmaL, kPreScale };
 // The pre-filter sigma is a multiple of sigma_d rather than its own value, so
 // that "defaults to sigma_d" holds whatever sigma_d is, without a magic 0
 // (every sigma must be > 0).
-const gkd_param_desc kParams[] = {
+constexpr gkd_param_desc kParams[] = {
     radius_param(),
     sigma_d_param(3.0),
     sigma_l_param(10.0),
-    {"sigma_pre_scale", GKD_PARAM_FLOAT, 1.0, 0.0, 16.0, 1,
-     "pre-filter Gaussian sigma as a multiple of sigma_d (1 = sigma_d)"},
+    param("sigma_pre_scale", GKD_PARAM_FLOAT, 1.0, 0.0, 16.0, true,
+          "pre-filter Gaussian sigma as a multiple of sigma_d (1 = sigma_d)"),
 };
+static_assert(param_at(kParams, kRadius, "radius"));
+static_assert(param_at(kParams, kSigmaD, "sigma_d"));
+static_assert(param_at(kParams, kSigmaL, "sigma_l"));
+static_assert(param_at(kParams, kPreScale, "sigma_pre_scale"));
 
 const char kHelp[] =
     "First an estimate I~ = G(sigma_pre) * I, a Gaussian blur of the noisy Lab\n"
@@ -89,21 +93,22 @@ Planes3 gaussian_prefilter(const Planes3& src, double sigma, int pad, int nthrea
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "extbilateral", [job](int radius) {
-        const int pad        = padding_for_radius(radius);
-        const Planes3 lab    = deinterleave(job->lab, job->width, job->height, pad);
+        const int pad = padding_for_radius(radius);
+        const Planes3 lab =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad);
         const double sigma_d = job->params[kSigmaD];
         const Planes3 estimate =
             gaussian_prefilter(lab, job->params[kPreScale] * sigma_d, pad, job->nthreads);
         const SpatialKernel spatial(radius, sigma_d);
         const BilateralKernel kernel(estimate, job->params[kSigmaL]);
-        filter_window(kernel, lab, spatial, job->out, job->nthreads);
+        filter_window(kernel, lab, spatial, output_pixels(job, 0), job->nthreads);
         return 0;
     });
 }
 
 const gkd_filter_plugin kPlugin = describe_plugin(
     "extbilateral", "extended bilateral filter (Xu & Pattanaik 2005) on CIE Lab", kHelp,
-    kParams, false, run);
+    kParams, kLabLayer, kLabLayer, GKD_FILTER_MEDIUM_ONLY, run);
 
 } // namespace
 

@@ -9,13 +9,20 @@ using namespace gkf;
 
 enum Param { kRadius, kSigmaD, kSigmaL, kSigmaG };
 
-const gkd_param_desc kParams[] = {
+constexpr gkd_param_desc kParams[] = {
     radius_param(),
     sigma_d_param(2.0),
     sigma_l_param(10.0),
-    {"sigma_g", GKD_PARAM_FLOAT, 3.0, 0.0, 1e6, 1,
-     "gradient sigma: Gaussian of (1 - cos theta), theta the angle of the gradients"},
+    param(
+        "sigma_g", GKD_PARAM_FLOAT, 3.0, 0.0, 1e6, true,
+        "gradient sigma: Gaussian of (1 - cos theta), theta the angle of the gradients"),
 };
+static_assert(param_at(kParams, kRadius, "radius"));
+static_assert(param_at(kParams, kSigmaD, "sigma_d"));
+static_assert(param_at(kParams, kSigmaL, "sigma_l"));
+static_assert(param_at(kParams, kSigmaG, "sigma_g"));
+
+const gkd_layer_desc kInputs[] = {layer("indirect_lab", 3), layer("gradient", 3)};
 
 const char kHelp[] =
     "Eq. 2: out(x) = sum wD (wL + wG) Lab(y) / sum wD (wL + wG), with the\n"
@@ -79,11 +86,13 @@ Plane gradient_presence(const Planes3& gradient, int pad)
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "gradient", [job](int radius) {
-        if (!job->gradient) return fail(job, "gradient: no gradient layer was passed");
-        const int pad     = padding_for_radius(radius);
-        const Planes3 lab = deinterleave(job->lab, job->width, job->height, pad);
+        if (!input_pixels(job, 1))
+            return fail(job, "gradient: no gradient layer was passed");
+        const int pad = padding_for_radius(radius);
+        const Planes3 lab =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad);
         const Planes3 gradient =
-            deinterleave(job->gradient, job->width, job->height, pad);
+            deinterleave(input_pixels(job, 1), job->width, job->height, pad);
         const Plane has = gradient_presence(gradient, pad);
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         auto scale = [job](int param) {
@@ -91,7 +100,8 @@ int run(const gkd_filter_job* job)
         };
         const GradientKernel kernel{lab.view(), gradient.view(), has.data(),
                                     scale(kSigmaL), scale(kSigmaG)};
-        filter_window_symmetric(kernel, lab, spatial, job->out, job->nthreads);
+        filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
+                                job->nthreads);
         return 0;
     });
 }
@@ -99,7 +109,7 @@ int run(const gkd_filter_job* job)
 const gkd_filter_plugin kPlugin = describe_plugin(
     "gradient",
     "gradient-kernel bilateral filter for participating media (the paper, eq. 1-2)",
-    kHelp, kParams, true, run);
+    kHelp, kParams, kInputs, kLabLayer, GKD_FILTER_MEDIUM_ONLY, run);
 
 } // namespace
 

@@ -14,19 +14,25 @@ enum Param { kRadius, kSigmaS, kSigmaS2, kSigmaR, kSigmaI, kSigmaJ };
 
 constexpr int kRoadRank = 4; // m: ROAD sums the 4 smallest of 8 differences
 
-const gkd_param_desc kParams[] = {
+constexpr gkd_param_desc kParams[] = {
     radius_param(),
-    {"sigma_s", GKD_PARAM_FLOAT, 2.0, 0.0, 64.0, 1,
-     "spatial sigma of the first pass, in pixels"},
-    {"sigma_s2", GKD_PARAM_FLOAT, 2.236, 0.0, 64.0, 1,
-     "spatial sigma of the second pass, in pixels"},
-    {"sigma_r", GKD_PARAM_FLOAT, 20.0, 0.0, 1e6, 1,
-     "range sigma: Gaussian of the Lab distance Delta E*ab, in L* units"},
-    {"sigma_i", GKD_PARAM_FLOAT, 40.0, 0.0, 1e6, 1,
-     "impulse sigma: Gaussian of ROAD(y), in L* units"},
-    {"sigma_j", GKD_PARAM_FLOAT, 50.0, 0.0, 1e6, 1,
-     "switch sigma: Gaussian of the mean ROAD of x and y, in L* units"},
+    param("sigma_s", GKD_PARAM_FLOAT, 2.0, 0.0, 64.0, true,
+          "spatial sigma of the first pass, in pixels"),
+    param("sigma_s2", GKD_PARAM_FLOAT, 2.236, 0.0, 64.0, true,
+          "spatial sigma of the second pass, in pixels"),
+    param("sigma_r", GKD_PARAM_FLOAT, 20.0, 0.0, 1e6, true,
+          "range sigma: Gaussian of the Lab distance Delta E*ab, in L* units"),
+    param("sigma_i", GKD_PARAM_FLOAT, 40.0, 0.0, 1e6, true,
+          "impulse sigma: Gaussian of ROAD(y), in L* units"),
+    param("sigma_j", GKD_PARAM_FLOAT, 50.0, 0.0, 1e6, true,
+          "switch sigma: Gaussian of the mean ROAD of x and y, in L* units"),
 };
+static_assert(param_at(kParams, kRadius, "radius"));
+static_assert(param_at(kParams, kSigmaS, "sigma_s"));
+static_assert(param_at(kParams, kSigmaS2, "sigma_s2"));
+static_assert(param_at(kParams, kSigmaR, "sigma_r"));
+static_assert(param_at(kParams, kSigmaI, "sigma_i"));
+static_assert(param_at(kParams, kSigmaJ, "sigma_j"));
 
 const char kHelp[] =
     "ROAD(x) is the sum of the 4 smallest Lab distances DeltaE from x to its\n"
@@ -123,11 +129,14 @@ void trilateral_pass(const Planes3& lab, double sigma_s, const gkd_filter_job& j
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "trilateral", [job](int radius) {
-        const int pad       = padding_for_radius(radius);
-        const Planes3 noisy = deinterleave(job->lab, job->width, job->height, pad);
-        trilateral_pass(noisy, job->params[kSigmaS], *job, radius, job->out);
-        const Planes3 first = deinterleave(job->out, job->width, job->height, pad);
-        trilateral_pass(first, job->params[kSigmaS2], *job, radius, job->out);
+        const int pad = padding_for_radius(radius);
+        const Planes3 noisy =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad);
+        trilateral_pass(noisy, job->params[kSigmaS], *job, radius, output_pixels(job, 0));
+        const Planes3 first =
+            deinterleave(output_pixels(job, 0), job->width, job->height, pad);
+        trilateral_pass(first, job->params[kSigmaS2], *job, radius,
+                        output_pixels(job, 0));
         return 0;
     });
 }
@@ -135,7 +144,7 @@ int run(const gkd_filter_job* job)
 const gkd_filter_plugin kPlugin = describe_plugin(
     "trilateral",
     "trilateral filter with impulse detector (Garnett et al. 2005) on CIE Lab", kHelp,
-    kParams, false, run);
+    kParams, kLabLayer, kLabLayer, GKD_FILTER_MEDIUM_ONLY, run);
 
 } // namespace
 

@@ -230,8 +230,8 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
     const FilterPlugin* plugin = params.plugins->find(params.filter, error);
     if (!plugin) return s.fail(inv.token, "--denoise: " + error);
     std::vector<std::string> plugin_names;
-    for (int i = 0; i < plugin->descriptor().num_params; ++i)
-        plugin_names.emplace_back(plugin->descriptor().params[i].name);
+    for (const gkd_param_desc& p : plugin->params())
+        plugin_names.emplace_back(p.name);
     std::vector<std::string> all = kDenoiseModifiers;
     all.insert(all.end(), plugin_names.begin(), plugin_names.end());
     for (const auto& [name, value] : inv.command.modifiers) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <set>
 
@@ -10,6 +11,7 @@
 #include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 
+#include "common/aov_layers.h"
 #include "common/progress.h"
 
 namespace gk {
@@ -19,23 +21,13 @@ using Strutil::fmt::format;
 
 namespace {
 
-// The layers --denoise reads, as channel indices into the (flat) input.
-struct LayerChannels {
-    std::vector<int> color, direct, indirect, mask, gradient;
-};
-
-// The chosen filter, the bilateral that handles mask < 1, and their values.
+// The chosen filter, the bilateral that handles mask < 1 for a filter that
+// covers only the medium, and their values.
 struct FilterSetup {
     const FilterPlugin* chosen    = nullptr;
-    const FilterPlugin* bilateral = nullptr;
+    const FilterPlugin* bilateral = nullptr; // null: the chosen covers every pixel
     std::vector<double> chosen_values, bilateral_values;
     int radius = -1; // -1: the chosen filter has no radius parameter
-};
-
-// Interleaved float planes of one ROI, as the plugins want them.
-struct Planes {
-    int width = 0, height = 0;
-    size_t pixels() const { return size_t(width) * size_t(height); }
 };
 
 std::string image_label(const ImageBuf& src)
@@ -66,32 +58,76 @@ std::string layers_present(const ImageSpec& spec)
     return Strutil::join(layers, ", ");
 }
 
-bool locate_layers(const ImageSpec& spec, const DenoiseLayers& names, LayerChannels& out,
-                   std::string& error)
+/// The channel suffixes of a plugin layer name: from the AOV list where it
+/// names a layer there (indirect_lab is the indirect layer).
+std::vector<std::string> layer_suffixes(const std::string& plugin_layer)
 {
-    const std::vector<std::string> rgb = {"R", "G", "B"};
-    if (!find_layer(spec, names.color, rgb, "color", out.color, error) ||
-        !find_layer(spec, names.direct, rgb, "direct", out.direct, error) ||
-        !find_layer(spec, names.indirect, rgb, "indirect", out.indirect, error) ||
-        !find_layer(spec, names.mask, {"Y"}, "mask", out.mask, error) ||
-        !find_layer(spec, names.gradient, {"X", "Y", "Z"}, "gradient", out.gradient,
-                    error))
-        return false;
-    // Alpha is passed through untouched; a renamed alpha must at least exist.
-    if (names.alpha != "A" && spec.channelindex(names.alpha) < 0) {
-        error =
-            format("has no alpha channel '{}' (channels: {}); pass --denoise:alpha=NAME",
-                   names.alpha, Strutil::join(spec.channelnames, ", "));
-        return false;
+    const std::string name = plugin_layer == "indirect_lab" ? "indirect" : plugin_layer;
+    for (const AovLayer& layer : aov_layers())
+        if (name == layer.name) return {layer.channels.begin(), layer.channels.end()};
+    return {"R", "G", "B"};
+}
+
+/// Where each plugin layer, the colour and alpha are in the (flat) input.
+struct LayerChannels {
+    std::vector<int> color;
+    std::map<std::string, std::vector<int>> layers; // plugin layer name -> channels
+};
+
+/// The plugin layers the run needs: what the chosen filter reads, the light
+/// layers the beauty is rebuilt from, and the mask if a fallback blends.
+std::vector<std::pair<std::string, bool>> needed_layers(const FilterSetup& setup)
+{
+    std::vector<std::pair<std::string, bool>> needed; // name, required
+    auto add = [&](const std::string& name, bool required) {
+        for (auto& [n, r] : needed)
+            if (n == name) {
+                r = r || required;
+                return;
+            }
+        needed.emplace_back(name, required);
+    };
+    for (const gkd_layer_desc& l : setup.chosen->inputs())
+        add(l.name, !(l.flags & GKD_LAYER_OPTIONAL));
+    add("direct", true);
+    add("indirect", true);
+    if (setup.bilateral) add("mask", true);
+    return needed;
+}
+
+/// Finds every needed layer; all that are missing are named in one error.
+bool locate_layers(const ImageSpec& spec, const DenoiseParams& params,
+                   const FilterSetup& setup, LayerChannels& out, std::string& error)
+{
+    std::vector<std::string> problems;
+    std::string problem;
+    if (!find_layer(spec, params.layers.color, {"R", "G", "B"}, "color", out.color,
+                    problem))
+        problems.push_back(problem);
+    for (const auto& [name, required] : needed_layers(setup)) {
+        const std::string file_layer = params.layers.file_layer(name);
+        std::vector<int> channels;
+        const std::string modifier = name == "indirect_lab" ? "indirect" : name;
+        if (find_layer(spec, file_layer, layer_suffixes(name), modifier, channels,
+                       problem))
+            out.layers[name] = channels;
+        else if (required)
+            problems.push_back(problem);
     }
-    return true;
+    // Alpha is passed through untouched; a renamed alpha must at least exist.
+    if (params.layers.alpha != "A" && spec.channelindex(params.layers.alpha) < 0)
+        problems.push_back(
+            format("has no alpha channel '{}' (channels: {}); pass --denoise:alpha=NAME",
+                   params.layers.alpha, Strutil::join(spec.channelnames, ", ")));
+    if (problems.empty()) return true;
+    error = Strutil::join(problems, "; and ");
+    return false;
 }
 
 int radius_of(const FilterPlugin& plugin, const std::vector<double>& values)
 {
-    const gkd_filter_plugin& desc = plugin.descriptor();
-    for (int i = 0; i < desc.num_params; ++i)
-        if (std::string(desc.params[i].name) == "radius") return int(values[i]);
+    for (size_t i = 0; i < plugin.params().size(); ++i)
+        if (std::string(plugin.params()[i].name) == "radius") return int(values[i]);
     return -1;
 }
 
@@ -102,11 +138,8 @@ bool setup_filters(const DenoiseParams& params, FilterSetup& setup, std::string&
         !setup.chosen->resolve_params(params.filter_params, setup.chosen_values, error))
         return false;
     setup.radius = radius_of(*setup.chosen, setup.chosen_values);
-    if (params.filter == "bilateral") {
-        setup.bilateral        = setup.chosen;
-        setup.bilateral_values = setup.chosen_values;
-        return true;
-    }
+    // filter=bilateral, or a filter that covers every pixel itself: one run.
+    if (!setup.chosen->medium_only() || params.filter == "bilateral") return true;
     // Outside the medium the paper uses the bilateral with its own defaults
     // (sigma_d 2, sigma_l 20) and the same window as the chosen filter.
     ParamStrings fallback;
@@ -118,10 +151,9 @@ bool setup_filters(const DenoiseParams& params, FilterSetup& setup, std::string&
 
 std::string describe_params(const FilterPlugin& plugin, const std::vector<double>& values)
 {
-    const gkd_filter_plugin& desc = plugin.descriptor();
     std::vector<std::string> parts;
-    for (int i = 0; i < desc.num_params; ++i)
-        parts.push_back(format("{}={}", desc.params[i].name, values[i]));
+    for (size_t i = 0; i < plugin.params().size(); ++i)
+        parts.push_back(format("{}={}", plugin.params()[i].name, values[i]));
     return Strutil::join(parts, " ");
 }
 
@@ -156,21 +188,77 @@ void sanitise_mask(std::vector<float>& mask)
         m = std::isfinite(m) ? std::clamp(m, 0.0f, 1.0f) : 0.0f;
 }
 
-bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
-                const Planes& planes, const std::vector<float>& lab,
-                const std::vector<float>& gradient, int nthreads, std::vector<float>& rgb,
-                const DenoiseParams& params, const std::string& space,
-                const std::string& xyz_space, std::string& error)
+/// What a run works on: the layers read from the input, in linear RGB or as
+/// data, over the ROI.
+struct Inputs {
+    int width = 0, height = 0;
+    std::map<std::string, std::vector<float>> layers;
+    const std::vector<float>& at(const std::string& name) const
+    {
+        return layers.at(name);
+    }
+};
+
+bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channels,
+                 const DenoiseParams& params, const std::string& label, Inputs& out)
 {
-    rgb.assign(lab.size(), 0.0f);
-    const float* grad = plugin.descriptor().needs_gradient ? gradient.data() : nullptr;
-    if (!plugin.run(planes.width, planes.height, lab.data(), grad, rgb.data(), values,
-                    nthreads, error)) {
+    out.width  = roi.width();
+    out.height = roi.height();
+    for (const auto& [name, idx] : channels.layers) {
+        if (name == "indirect_lab") continue; // made from "indirect" below
+        std::vector<float> data = read_channels(in, roi, idx);
+        if (idx.size() == 3) {
+            NonFiniteReport bad = repair_nonfinite(data.data(), out.width, out.height,
+                                                   roi.xbegin, roi.ybegin);
+            if (bad.count && params.warn)
+                params.warn(format(
+                    "{}: {} non-finite pixel(s) in layer '{}' (first at x={}, y={}); "
+                    "each replaced by the mean of its finite 3x3 neighbours (0 if "
+                    "none) before filtering",
+                    label, bad.count, params.layers.file_layer(name), bad.first_x,
+                    bad.first_y));
+        }
+        if (name == "mask") sanitise_mask(data);
+        out.layers[name] = std::move(data);
+    }
+    return true;
+}
+
+/// Runs `plugin` on `inputs`. A filter of Lab gets the indirect light in Lab
+/// and its result is brought back to linear; the result is, per light layer
+/// it filtered ("direct", "indirect"), that layer in linear RGB.
+bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
+                const Inputs& inputs, const DenoiseParams& params,
+                const std::string& space, const std::string& xyz_space, int nthreads,
+                std::map<std::string, std::vector<float>>& results, std::string& error)
+{
+    const size_t n = size_t(inputs.width) * inputs.height;
+    LayerImages layers;
+    std::vector<float> lab;
+    if (plugin.reads("indirect_lab")) {
+        lab = inputs.at("indirect");
+        if (!rgb_to_lab(*params.color, space, xyz_space, lab.data(), inputs.width,
+                        inputs.height, error))
+            return false;
+        layers.inputs["indirect_lab"] = lab.data();
+    }
+    for (const auto& [name, data] : inputs.layers)
+        layers.inputs[name] = data.data();
+    for (const gkd_layer_desc& l : plugin.outputs()) {
+        const std::string light =
+            std::string(l.name) == "indirect_lab" ? "indirect" : l.name;
+        results[light].assign(n * 3, 0.0f);
+        layers.outputs[l.name] = results[light].data();
+    }
+    if (!plugin.run(inputs.width, inputs.height, layers, values, nthreads, error)) {
         error = format("filter '{}' failed: {}", plugin.name(), error);
         return false;
     }
-    return lab_to_rgb(*params.color, space, xyz_space, rgb.data(), planes.width,
-                      planes.height, error);
+    if (plugin.writes("indirect_lab") &&
+        !lab_to_rgb(*params.color, space, xyz_space, results["indirect"].data(),
+                    inputs.width, inputs.height, error))
+        return false;
+    return true;
 }
 
 // result = m * chosen + (1 - m) * bilateral, in the image's (linear) colour
@@ -187,26 +275,30 @@ void blend(std::vector<float>& chosen, const std::vector<float>& bilateral,
     });
 }
 
-// Output channel indices for "<indirect>_denoised.{R,G,B}": existing ones are
-// overwritten (denoising a denoised file), missing ones appended.
-bool add_denoised_layer(ImageBuf& out, const ImageBuf& in, const DenoiseLayers& names,
-                        std::vector<int>& denoised, int nthreads, std::string& error)
+// Output channel indices for "<layer>_denoised.{R,G,B}" of each filtered
+// light layer: existing ones are overwritten (denoising a denoised file),
+// missing ones appended.
+bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
+                         const std::vector<std::string>& layers,
+                         std::vector<std::vector<int>>& denoised, int nthreads,
+                         std::string& error)
 {
     const ImageSpec& spec = in.spec();
-    std::string layer =
-        (names.indirect.empty() ? "indirect" : names.indirect) + kDenoisedSuffix;
     std::vector<int> order(spec.nchannels);
     std::iota(order.begin(), order.end(), 0);
     std::vector<std::string> channel_names = spec.channelnames;
-    for (const char* suffix : {"R", "G", "B"}) {
-        std::string name = layer_channel(layer, suffix);
-        int index        = spec.channelindex(name);
-        if (index < 0) {
-            index = int(order.size());
-            order.push_back(-1);
-            channel_names.push_back(name);
+    for (const std::string& layer : layers) {
+        denoised.emplace_back();
+        for (const char* suffix : {"R", "G", "B"}) {
+            std::string name = layer_channel(layer + kDenoisedSuffix, suffix);
+            int index        = spec.channelindex(name);
+            if (index < 0) {
+                index = int(order.size());
+                order.push_back(-1);
+                channel_names.push_back(name);
+            }
+            denoised.back().push_back(index);
         }
-        denoised.push_back(index);
     }
     if (!ImageBufAlgo::channels(out, in, int(order.size()), order, {}, channel_names,
                                 false, nthreads)) {
@@ -217,6 +309,16 @@ bool add_denoised_layer(ImageBuf& out, const ImageBuf& in, const DenoiseLayers& 
 }
 
 } // namespace
+
+std::string DenoiseLayers::file_layer(const std::string& name) const
+{
+    if (name == "direct") return direct;
+    if (name == "indirect" || name == "indirect_lab") return indirect;
+    if (name == "mask") return mask;
+    if (name == "gradient") return gradient;
+    auto it = others.find(name);
+    return it == others.end() ? name : it->second;
+}
 
 std::string layer_channel(const std::string& layer, const std::string& suffix)
 {
@@ -298,11 +400,13 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
     roi.chbegin = 0;
     roi.chend   = spec.nchannels;
 
+    // Locate and validate.
     std::string error, space, xyz_space;
-    LayerChannels layers;
     FilterSetup filters;
-    if (!locate_layers(spec, params.layers, layers, error)) return fail(error);
-    if (!setup_filters(params, filters, error) || !check_window(filters, roi, error) ||
+    LayerChannels channels;
+    if (!setup_filters(params, filters, error)) return fail_plain(error);
+    if (!locate_layers(spec, params, filters, channels, error)) return fail(error);
+    if (!check_window(filters, roi, error) ||
         !params.color->image_colorspace(params.colorspace,
                                         spec.get_string_attribute("oiio:ColorSpace"),
                                         space, error) ||
@@ -310,69 +414,74 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
         return fail_plain(error);
 
     ProgressBar progress("gkdenoise: denoising", 5, params.progress);
-    Planes planes{roi.width(), roi.height()};
-    std::vector<float> indirect = read_channels(*in, roi, layers.indirect);
-    std::vector<float> mask     = read_channels(*in, roi, layers.mask);
-    std::vector<float> gradient = read_channels(*in, roi, layers.gradient);
-    NonFiniteReport bad = repair_nonfinite(indirect.data(), planes.width, planes.height,
-                                           roi.xbegin, roi.ybegin);
-    if (bad.count && params.warn)
-        params.warn(
-            format("{}: {} non-finite pixel(s) in layer '{}' (first at x={}, y={}); "
-                   "each replaced by the mean of its finite 3x3 neighbours (0 if "
-                   "none) before filtering",
-                   label, bad.count, params.layers.indirect, bad.first_x, bad.first_y));
-    sanitise_mask(mask); // the plugin host normalises the gradient
-    std::vector<float> lab = indirect;
-    if (!rgb_to_lab(*params.color, space, xyz_space, lab.data(), planes.width,
-                    planes.height, error))
-        return fail_plain(error);
+    Inputs inputs;
+    read_inputs(*in, roi, channels, params, label, inputs);
     progress.advance();
 
-    // Each filter runs only if some pixel needs it.
-    bool any_medium =
-        std::any_of(mask.begin(), mask.end(), [](float m) { return m > 0; });
-    bool any_empty = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
-    if (filters.chosen == filters.bilateral) { // filter=bilateral: one run for all
-        any_medium = true;
-        any_empty  = false;
+    // Filter: the chosen filter where it applies, the bilateral elsewhere
+    // (each runs only if some pixel needs it), blended by the mask.
+    bool any_medium = true, any_empty = false;
+    if (filters.bilateral) {
+        const std::vector<float>& mask = inputs.at("mask");
+        any_medium = std::any_of(mask.begin(), mask.end(), [](float m) { return m > 0; });
+        any_empty  = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
     }
-    std::vector<float> filtered, fallback;
-    if (any_medium &&
-        !run_filter(*filters.chosen, filters.chosen_values, planes, lab, gradient,
-                    nthreads, filtered, params, space, xyz_space, error))
+    std::map<std::string, std::vector<float>> filtered, fallback;
+    if (any_medium && !run_filter(*filters.chosen, filters.chosen_values, inputs, params,
+                                  space, xyz_space, nthreads, filtered, error))
         return fail_plain(error);
     progress.advance(2);
-    if (any_empty &&
-        !run_filter(*filters.bilateral, filters.bilateral_values, planes, lab, gradient,
-                    nthreads, fallback, params, space, xyz_space, error))
+    if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
+                                 params, space, xyz_space, nthreads, fallback, error))
         return fail_plain(error);
     progress.advance();
     if (!any_medium)
         filtered.swap(fallback);
     else if (any_empty)
-        blend(filtered, fallback, mask);
+        blend(filtered.at("indirect"), fallback.at("indirect"), inputs.at("mask"));
 
+    // Assemble: "<layer>_denoised" per filtered light layer, and the beauty
+    // as the sum of the light layers, filtered where they were.
+    const std::vector<std::string> lights = {"direct", "indirect"};
+    std::vector<std::string> filtered_lights, file_layers;
+    for (const std::string& light : lights)
+        if (filtered.count(light)) {
+            filtered_lights.push_back(light);
+            const std::string layer = params.layers.file_layer(light);
+            file_layers.push_back(layer.empty() ? light : layer);
+        }
     ImageBuf out;
-    std::vector<int> denoised;
-    if (!add_denoised_layer(out, *in, params.layers, denoised, nthreads, error))
+    std::vector<std::vector<int>> denoised;
+    if (!add_denoised_layers(out, *in, file_layers, denoised, nthreads, error))
         return fail_plain(error);
-    if (roi != in->roi()) // outside the ROI the "denoised" layer is the input
-        write_channels(out, in->roi(), denoised,
-                       read_channels(*in, in->roi(), layers.indirect).data());
-    write_channels(out, roi, denoised, filtered.data());
-    std::vector<float> beauty = read_channels(*in, roi, layers.direct);
-    for (size_t i = 0; i < beauty.size(); ++i)
-        beauty[i] += filtered[i];
-    write_channels(out, roi, layers.color, beauty.data());
+    for (size_t k = 0; k < filtered_lights.size(); ++k) {
+        const std::string& light = filtered_lights[k];
+        if (roi != in->roi()) // outside the ROI the "denoised" layer is the input
+            write_channels(
+                out, in->roi(), denoised[k],
+                read_channels(*in, in->roi(), channels.layers.at(light)).data());
+        write_channels(out, roi, denoised[k], filtered.at(light).data());
+    }
+    std::vector<float> beauty(size_t(roi.npixels()) * 3, 0.0f);
+    for (const std::string& light : lights) {
+        const std::vector<float>& v =
+            filtered.count(light) ? filtered.at(light) : inputs.at(light);
+        for (size_t i = 0; i < beauty.size(); ++i)
+            beauty[i] += v[i];
+    }
+    write_channels(out, roi, channels.color, beauty.data());
 
     ImageSpec& meta = out.specmod();
     meta.attribute("gkdenoise:filter", filters.chosen->name());
     meta.attribute("gkdenoise:params",
                    describe_params(*filters.chosen, filters.chosen_values));
-    meta.attribute("gkdenoise:fallback",
-                   format("bilateral {}",
-                          describe_params(*filters.bilateral, filters.bilateral_values)));
+    if (filters.chosen->medium_only()) {
+        const FilterPlugin& fb = filters.bilateral ? *filters.bilateral : *filters.chosen;
+        const std::vector<double>& fb_values =
+            filters.bilateral ? filters.bilateral_values : filters.chosen_values;
+        meta.attribute("gkdenoise:fallback",
+                       format("bilateral {}", describe_params(fb, fb_values)));
+    }
     meta.attribute("gkdenoise:colorspace", space);
     progress.advance();
     progress.finish();

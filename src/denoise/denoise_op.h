@@ -4,6 +4,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,12 @@ struct DenoiseLayers {
     std::string mask     = "mask";
     std::string gradient = "gradient";
     std::string alpha    = "A"; // a channel name; only checked when renamed
+    /// Every other layer a filter reads (half buffers, variances, guides), by
+    /// the plugin's name for it; unset ones are gkrender's names.
+    std::map<std::string, std::string> others;
+
+    /// The file's layer for plugin layer `name` (filter_plugin.h's list).
+    std::string file_layer(const std::string& name) const;
 };
 
 struct DenoiseParams {
@@ -42,9 +49,11 @@ struct DenoiseParams {
 constexpr const char* kDenoisedSuffix = "_denoised";
 
 /// Writes into `dst` a copy of `src` (deep inputs flattened first) whose
-/// colour layer is direct + filtered indirect, plus the layer
-/// "<indirect>_denoised". Pixels with mask 1 get the chosen filter, mask 0
-/// the plain bilateral, fractional masks a linear blend of the two. Every
+/// colour layer is the sum of the direct and indirect layers, each filtered
+/// where the chosen filter filters it, plus a layer "<layer>_denoised" for
+/// each filtered one. A filter that covers only the medium (the paper's
+/// four) filters the indirect light where mask is 1, the plain bilateral
+/// where it is 0, and fractional masks get a linear blend of the two. Every
 /// other channel, the windows and the metadata are kept; gkdenoise:filter and
 /// gkdenoise:params are added. Returns false with dst's error set on failure.
 bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DenoiseParams& params,

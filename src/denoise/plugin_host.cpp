@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <set>
 #include <sstream>
 
@@ -134,11 +135,11 @@ bool parse_value(const std::string& text, gkd_param_type type, double& value)
     return ec == std::errc() && ptr == end && !text.empty() && std::isfinite(value);
 }
 
-std::vector<std::string> parameter_names(const gkd_filter_plugin& d)
+std::vector<std::string> parameter_names(const std::vector<gkd_param_desc>& params)
 {
     std::vector<std::string> names;
-    for (int i = 0; i < d.num_params; ++i)
-        names.push_back(d.params[i].name);
+    for (const gkd_param_desc& p : params)
+        names.push_back(p.name);
     return names;
 }
 
@@ -161,11 +162,99 @@ std::string check_param_desc(const gkd_param_desc& p)
     return "";
 }
 
-/// Checks what the host relies on before it calls the plugin; "" when sound.
-std::string check_descriptor(const gkd_filter_plugin& d, const std::string& file_name)
+/// The layers filter_plugin.h names: channel count, and whether a plugin
+/// may write it.
+struct KnownLayer {
+    const char* name;
+    int channels;
+    bool output;
+};
+constexpr KnownLayer kKnownLayers[] = {
+    {"indirect_lab", 3, true},
+    {"gradient", 3, false},
+    {"mask", 1, false},
+    {"depth", 1, false},
+    {"optical_depth", 1, false},
+    {"direct", 3, true},
+    {"indirect", 3, true},
+    {"direct_a", 3, false},
+    {"direct_b", 3, false},
+    {"indirect_a", 3, false},
+    {"indirect_b", 3, false},
+    {"direct_variance", 3, false},
+    {"indirect_variance", 3, false},
+    {"guide_direct", 3, false},
+    {"guide_indirect", 3, false},
+};
+
+const KnownLayer* known_layer(const std::string& name)
 {
-    if (d.api_version != GKD_FILTER_API_VERSION)
-        return "was built for filter API version " + std::to_string(d.api_version) +
+    for (const KnownLayer& k : kKnownLayers)
+        if (name == k.name) return &k;
+    return nullptr;
+}
+
+/// The elements of a plugin's table, `count` structs of at least `T`'s size
+/// apart (a newer plugin's may be larger; see filter_plugin.h), copied into
+/// this host's layout. "" when sound, else what is wrong.
+template <class T>
+std::string copy_table(const T* table, int count, const char* what, std::vector<T>& out)
+{
+    out.clear();
+    if (count < 0 || count > 1024 || (count > 0 && !table))
+        return std::string("has a broken ") + what + " table";
+    if (count == 0) return "";
+    const size_t stride = table->struct_size;
+    if (stride < sizeof(T))
+        return std::string("has ") + what + " entries of " + std::to_string(stride) +
+               " bytes, fewer than the " + std::to_string(sizeof(T)) +
+               " of this API; rebuild it against this gkdenoise's header";
+    for (int i = 0; i < count; ++i) {
+        T entry;
+        std::memcpy(&entry, reinterpret_cast<const char*>(table) + size_t(i) * stride,
+                    sizeof(T));
+        out.push_back(entry);
+    }
+    return "";
+}
+
+std::string check_layers(const std::vector<gkd_layer_desc>& layers, bool outputs)
+{
+    std::set<std::string> seen;
+    for (const gkd_layer_desc& l : layers) {
+        const std::string name  = l.name ? l.name : "";
+        const KnownLayer* known = known_layer(name);
+        if (!known)
+            return "declares an unknown " + std::string(outputs ? "output" : "input") +
+                   " layer '" + name + "' (see <gkdenoise/filter_plugin.h>)";
+        if (l.channels != known->channels)
+            return "declares layer '" + name + "' with " + std::to_string(l.channels) +
+                   " channels; it has " + std::to_string(known->channels);
+        if (outputs && !known->output) return "cannot write layer '" + name + "'";
+        if (!seen.insert(name).second) return "declares layer '" + name + "' twice";
+    }
+    return "";
+}
+
+/// The API version a descriptor was built for. Version 1 descriptors began
+/// with `int api_version` where version 2 has `size_t struct_size`, which is
+/// never below the size of the version 2 struct: a smaller first field is an
+/// old descriptor's version.
+int descriptor_version(const gkd_filter_plugin& d)
+{
+    if (d.struct_size >= offsetof(gkd_filter_plugin, run) + sizeof(d.run))
+        return d.api_version;
+    int old_version = 0;
+    std::memcpy(&old_version, &d, sizeof(int));
+    return old_version;
+}
+
+/// Checks the descriptor's own fields, before its tables are copied.
+std::string check_header(const gkd_filter_plugin& d, const std::string& file_name)
+{
+    const int version = descriptor_version(d);
+    if (version != GKD_FILTER_API_VERSION)
+        return "was built for filter API version " + std::to_string(version) +
                ", but this gkdenoise uses version " +
                std::to_string(GKD_FILTER_API_VERSION) +
                "; rebuild the plugin against this gkdenoise's "
@@ -175,17 +264,24 @@ std::string check_descriptor(const gkd_filter_plugin& d, const std::string& file
     if (d.name != file_name)
         return "declares the name '" + std::string(d.name) + "' but its file is named '" +
                file_name + "'; rename one of them";
-    if (d.num_params < 0 || (d.num_params > 0 && !d.params))
-        return "has a broken parameter table";
+    return "";
+}
+
+/// Checks the copied tables; "" when sound.
+std::string check_tables(const std::vector<gkd_param_desc>& params,
+                         const std::vector<gkd_layer_desc>& inputs,
+                         const std::vector<gkd_layer_desc>& outputs)
+{
     std::set<std::string> seen;
-    for (int i = 0; i < d.num_params; ++i) {
-        std::string problem = check_param_desc(d.params[i]);
-        if (problem.empty() && !seen.insert(d.params[i].name).second)
-            problem =
-                "parameter '" + std::string(d.params[i].name) + "' is declared twice";
+    for (const gkd_param_desc& p : params) {
+        std::string problem = check_param_desc(p);
+        if (problem.empty() && !seen.insert(p.name).second)
+            problem = "parameter '" + std::string(p.name) + "' is declared twice";
         if (!problem.empty()) return problem;
     }
-    return "";
+    if (outputs.empty()) return "declares no output layer";
+    std::string problem = check_layers(inputs, false);
+    return problem.empty() ? check_layers(outputs, true) : problem;
 }
 
 } // namespace
@@ -198,8 +294,7 @@ FilterPlugin::~FilterPlugin()
 bool FilterPlugin::resolve_params(const ParamStrings& given, std::vector<double>& values,
                                   std::string& error) const
 {
-    const gkd_filter_plugin& d              = *desc_;
-    const std::vector<std::string> declared = parameter_names(d);
+    const std::vector<std::string> declared = parameter_names(params_);
     for (const auto& [name, text] : given)
         if (std::find(declared.begin(), declared.end(), name) == declared.end()) {
             error = "filter '" + name_ + "' has no parameter '" + name + "'" +
@@ -207,9 +302,9 @@ bool FilterPlugin::resolve_params(const ParamStrings& given, std::vector<double>
                     " (parameters: " + join(declared, ", ") + ")";
             return false;
         }
-    values.assign(d.num_params, 0.0);
-    for (int i = 0; i < d.num_params; ++i) {
-        const gkd_param_desc& p = d.params[i];
+    values.assign(params_.size(), 0.0);
+    for (size_t i = 0; i < params_.size(); ++i) {
+        const gkd_param_desc& p = params_[i];
         const auto it           = given.find(p.name);
         if (it == given.end()) {
             values[i] = p.default_value;
@@ -230,13 +325,52 @@ bool FilterPlugin::resolve_params(const ParamStrings& given, std::vector<double>
     return true;
 }
 
-bool FilterPlugin::run(int width, int height, const float* lab, const float* gradient,
-                       float* out, const std::vector<double>& params, int nthreads,
-                       std::string& error) const
+bool FilterPlugin::reads(const std::string& layer) const
 {
-    const gkd_filter_plugin& d = *desc_;
-    if (int(params.size()) != d.num_params) {
-        error = "filter '" + name_ + "' takes " + std::to_string(d.num_params) +
+    return std::any_of(inputs_.begin(), inputs_.end(),
+                       [&](const gkd_layer_desc& l) { return layer == l.name; });
+}
+
+bool FilterPlugin::writes(const std::string& layer) const
+{
+    return std::any_of(outputs_.begin(), outputs_.end(),
+                       [&](const gkd_layer_desc& l) { return layer == l.name; });
+}
+
+namespace {
+
+/// A copy of input `layer` made as filter_plugin.h promises: finite values
+/// (each bad pixel replaced by its finite neighbours' mean) and, for the
+/// gradient, unit-or-zero vectors.
+std::vector<float> repaired_input(const gkd_layer_desc& layer, const float* pixels,
+                                  int width, int height)
+{
+    const size_t n = size_t(width) * height;
+    std::vector<float> copy(pixels, pixels + n * size_t(layer.channels));
+    if (layer.channels == 3)
+        repair_nonfinite(copy.data(), width, height);
+    else
+        for (float& v : copy)
+            if (!std::isfinite(v)) v = 0;
+    if (std::string(layer.name) == "gradient") normalise_directions(copy.data(), n);
+    return copy;
+}
+
+/// The C progress callback's context: the host's CancelCheck.
+int call_cancel_check(void* context, double fraction)
+{
+    const CancelCheck& cancel = *static_cast<const CancelCheck*>(context);
+    return cancel(fraction) ? 1 : 0;
+}
+
+} // namespace
+
+bool FilterPlugin::run(int width, int height, const LayerImages& layers,
+                       const std::vector<double>& params, int nthreads,
+                       std::string& error, const CancelCheck& cancel) const
+{
+    if (params.size() != params_.size()) {
+        error = "filter '" + name_ + "' takes " + std::to_string(params_.size()) +
                 " parameters, got " + std::to_string(params.size()) +
                 "; pass them through resolve_params";
         return false;
@@ -245,37 +379,68 @@ bool FilterPlugin::run(int width, int height, const float* lab, const float* gra
         error = "filter '" + name_ + "': empty image";
         return false;
     }
-    if (d.needs_gradient && !gradient) {
-        error = "filter '" + name_ + "' needs a gradient layer";
-        return false;
+    std::vector<std::vector<float>> repaired;
+    std::vector<gkd_layer> inputs, outputs;
+    for (const gkd_layer_desc& l : inputs_) {
+        auto it             = layers.inputs.find(l.name);
+        const float* pixels = it == layers.inputs.end() ? nullptr : it->second;
+        if (!pixels && !(l.flags & GKD_LAYER_OPTIONAL)) {
+            error = "filter '" + name_ + "' needs a " + l.name + " layer";
+            return false;
+        }
+        float* copy = nullptr;
+        if (pixels) {
+            repaired.push_back(repaired_input(l, pixels, width, height));
+            copy = repaired.back().data();
+        }
+        inputs.push_back({sizeof(gkd_layer), l.name, l.channels, copy});
     }
-    // The plugins are promised finite Lab values and unit-or-zero gradients.
-    const size_t n = size_t(width) * height * 3;
-    std::vector<float> repaired_lab(lab, lab + n);
-    repair_nonfinite(repaired_lab.data(), width, height);
-    std::vector<float> unit_gradient;
-    if (d.needs_gradient) {
-        unit_gradient.assign(gradient, gradient + n);
-        normalise_directions(unit_gradient.data(), size_t(width) * height);
+    for (const gkd_layer_desc& l : outputs_) {
+        auto it = layers.outputs.find(l.name);
+        if (it == layers.outputs.end() || !it->second) {
+            error = "filter '" + name_ + "' writes a " + l.name +
+                    " layer, but none was given";
+            return false;
+        }
+        outputs.push_back({sizeof(gkd_layer), l.name, l.channels, it->second});
     }
 
-    char message[1024] = "";
+    // One byte more than the plugin is told, always NUL: a plugin that fills
+    // the buffer without terminating it cannot make the host read past it.
+    char message[1025] = "";
     gkd_filter_job job{};
-    job.width      = width;
-    job.height     = height;
-    job.lab        = repaired_lab.data();
-    job.gradient   = d.needs_gradient ? unit_gradient.data() : nullptr;
-    job.out        = out;
-    job.params     = params.data();
-    job.nthreads   = nthreads;
-    job.error      = message;
-    job.error_size = sizeof(message);
-    if (d.run(&job) != 0) {
+    job.struct_size      = sizeof(job);
+    job.width            = width;
+    job.height           = height;
+    job.inputs           = inputs.data();
+    job.num_inputs       = int(inputs.size());
+    job.outputs          = outputs.data();
+    job.num_outputs      = int(outputs.size());
+    job.params           = params.data();
+    job.nthreads         = nthreads;
+    job.progress         = cancel ? call_cancel_check : nullptr;
+    job.progress_context = cancel ? const_cast<CancelCheck*>(&cancel) : nullptr;
+    job.error            = message;
+    job.error_size       = sizeof(message) - 1;
+    const int status     = desc_->run(&job);
+    if (status == GKD_RUN_OK) return true;
+    if (status == GKD_RUN_CANCELLED)
+        error = "filter '" + name_ + "' was cancelled";
+    else
         error = message[0] ? std::string(message)
                            : "filter '" + name_ + "' failed without saying why";
-        return false;
-    }
-    return true;
+    return false;
+}
+
+bool FilterPlugin::run(int width, int height, const float* lab, const float* gradient,
+                       float* out, const std::vector<double>& params, int nthreads,
+                       std::string& error) const
+{
+    LayerImages layers;
+    layers.inputs["indirect_lab"] = lab;
+    if (gradient) layers.inputs["gradient"] = gradient;
+    layers.outputs["indirect_lab"] = out;
+    return run(width, height, layers, params, nthreads, error);
 }
 
 std::string FilterPlugin::help_text() const
@@ -283,8 +448,7 @@ std::string FilterPlugin::help_text() const
     const gkd_filter_plugin& d = *desc_;
     std::vector<std::vector<std::string>> rows{
         {"name", "type", "default", "range", "description"}};
-    for (int i = 0; i < d.num_params; ++i) {
-        const gkd_param_desc& p = d.params[i];
+    for (const gkd_param_desc& p : params_) {
         rows.push_back({p.name, type_name(p.type), format_number(p.default_value),
                         range_text(p), p.help ? p.help : ""});
     }
@@ -303,6 +467,17 @@ std::string FilterPlugin::help_text() const
             text << " " << row[c] << std::string(widths[c] - row[c].size() + 1, ' ');
         text << " " << row.back() << "\n";
     }
+    auto names = [](const std::vector<gkd_layer_desc>& layers) {
+        std::vector<std::string> out;
+        for (const gkd_layer_desc& l : layers)
+            out.push_back(std::string(l.name) +
+                          ((l.flags & GKD_LAYER_OPTIONAL) ? " (optional)" : ""));
+        return join(out, ", ");
+    };
+    text << "\nReads: " << names(inputs_) << "\nWrites: " << names(outputs_) << "\n";
+    if (medium_only())
+        text << "Covers the pixels that show the medium; the bilateral filters the rest "
+                "and the two are blended by the mask.\n";
     text << "\nModule: " << path_ << "\n";
     return text.str();
 }
@@ -376,15 +551,26 @@ const FilterPlugin* PluginRegistry::find(const std::string& name,
     auto entry =
         reinterpret_cast<gkd_filter_entry_fn>(dlsym(handle, GKD_FILTER_ENTRY_NAME));
     const gkd_filter_plugin* desc = entry ? entry() : nullptr;
-    std::string problem           = !entry ? "does not export " GKD_FILTER_ENTRY_NAME "()"
-                                    : !desc ? "returned no descriptor"
-                                            : check_descriptor(*desc, name);
+    std::unique_ptr<FilterPlugin> plugin(new FilterPlugin);
+    std::string problem = !entry  ? "does not export " GKD_FILTER_ENTRY_NAME "()"
+                          : !desc ? "returned no descriptor"
+                                  : check_header(*desc, name);
+    if (problem.empty())
+        problem =
+            copy_table(desc->params, desc->num_params, "parameter", plugin->params_);
+    if (problem.empty())
+        problem =
+            copy_table(desc->inputs, desc->num_inputs, "input layer", plugin->inputs_);
+    if (problem.empty())
+        problem = copy_table(desc->outputs, desc->num_outputs, "output layer",
+                             plugin->outputs_);
+    if (problem.empty())
+        problem = check_tables(plugin->params_, plugin->inputs_, plugin->outputs_);
     if (!problem.empty()) {
         dlclose(handle);
         error = "filter plugin '" + path + "' " + problem;
         return nullptr;
     }
-    std::unique_ptr<FilterPlugin> plugin(new FilterPlugin);
     plugin->handle_ = handle;
     plugin->desc_   = desc;
     plugin->name_   = name;

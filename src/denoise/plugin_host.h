@@ -2,6 +2,7 @@
 // parameters. This is the only code that touches dlopen.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -14,6 +15,16 @@ namespace gk {
 /// Parameter values by name, as given on the command line ("sigma_d" -> "2").
 using ParamStrings = std::map<std::string, std::string>;
 
+/// Layer images handed to a plugin, by the names of filter_plugin.h. Inputs
+/// are interleaved floats the host owns; outputs are written by the plugin.
+struct LayerImages {
+    std::map<std::string, const float*> inputs;
+    std::map<std::string, float*> outputs;
+};
+
+/// Called with the fraction done; returning true asks the plugin to stop.
+using CancelCheck = std::function<bool(double fraction)>;
+
 /// A loaded, validated plugin. Owns the dlopen handle.
 class FilterPlugin {
 public:
@@ -21,6 +32,15 @@ public:
     const gkd_filter_plugin& descriptor() const { return *desc_; }
     const std::string& name() const { return name_; }
     const std::string& path() const { return path_; }
+    /// The descriptor's tables, copied out of the plugin's struct_size-strided
+    /// arrays into this host's layout.
+    const std::vector<gkd_param_desc>& params() const { return params_; }
+    const std::vector<gkd_layer_desc>& inputs() const { return inputs_; }
+    const std::vector<gkd_layer_desc>& outputs() const { return outputs_; }
+    bool reads(const std::string& layer) const;
+    bool writes(const std::string& layer) const;
+    /// The paper's rule: the filter covers mask > 0, the bilateral the rest.
+    bool medium_only() const { return desc_->flags & GKD_FILTER_MEDIUM_ONLY; }
 
     /// Resolves user values against the declared table: every name must be
     /// declared (else error naming the closest declared one), every value must
@@ -29,7 +49,15 @@ public:
     bool resolve_params(const ParamStrings& given, std::vector<double>& values,
                         std::string& error) const;
 
-    /// Runs the filter. `gradient` may be null unless needs_gradient.
+    /// Runs the filter on `layers`: every required input must be there, and
+    /// every output. Inputs are repaired first as filter_plugin.h promises
+    /// (finite values, unit-or-zero gradients).
+    bool run(int width, int height, const LayerImages& layers,
+             const std::vector<double>& params, int nthreads, std::string& error,
+             const CancelCheck& cancel = {}) const;
+
+    /// The paper's filters: Lab of the indirect light in, filtered Lab out.
+    /// `gradient` may be null unless the filter reads it.
     bool run(int width, int height, const float* lab, const float* gradient, float* out,
              const std::vector<double>& params, int nthreads, std::string& error) const;
 
@@ -41,6 +69,8 @@ private:
     FilterPlugin()                 = default;
     void* handle_                  = nullptr;
     const gkd_filter_plugin* desc_ = nullptr;
+    std::vector<gkd_param_desc> params_;
+    std::vector<gkd_layer_desc> inputs_, outputs_;
     std::string name_, path_;
 };
 

@@ -5,20 +5,21 @@
 # plugin folder) and loaded through $GKDENOISE_PLUGIN_PATH.
 set(GK_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree_plugins)
 add_custom_target(gk_test_plugins)
-function(gk_add_test_plugin name api_version)
-    add_library(gk_test_plugin_${name} MODULE out_of_tree_plugin.cpp)
+function(gk_add_test_plugin name api_version source)
+    add_library(gk_test_plugin_${name} MODULE ${source})
     set_target_properties(gk_test_plugin_${name} PROPERTIES
         PREFIX ""
         OUTPUT_NAME ${name}
         LIBRARY_OUTPUT_DIRECTORY ${GK_TEST_PLUGIN_DIR}
-        CXX_VISIBILITY_PRESET hidden)
+        C_VISIBILITY_PRESET hidden)
     target_include_directories(gk_test_plugin_${name} PRIVATE ${PROJECT_SOURCE_DIR}/include)
     target_compile_definitions(gk_test_plugin_${name} PRIVATE
         TEST_PLUGIN_NAME="${name}" TEST_PLUGIN_API_VERSION=${api_version})
     add_dependencies(gk_test_plugins gk_test_plugin_${name})
 endfunction()
-gk_add_test_plugin(tiny GKD_FILTER_API_VERSION)
-gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1")
+gk_add_test_plugin(tiny GKD_FILTER_API_VERSION out_of_tree_plugin.c)
+gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1" out_of_tree_plugin.c)
+gk_add_test_plugin(version_one 1 v1_plugin.c)
 
 add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
                                     $<TARGET_OBJECTS:gk_catch_main>)

@@ -70,7 +70,7 @@ TEST_CASE("the registry finds the four filters in the build's plugin folder")
     for (const char* name : {"bilateral", "extbilateral", "trilateral", "gradient"}) {
         INFO(name);
         CHECK(std::count(names.begin(), names.end(), name) == 1);
-        CHECK(load(name).descriptor().params[0].name == std::string("radius"));
+        CHECK(load(name).params()[0].name == std::string("radius"));
     }
 }
 
@@ -132,6 +132,40 @@ TEST_CASE("a plugin built for another API version is refused with both versions 
                Contains("API version " + std::to_string(GKD_FILTER_API_VERSION + 1)));
     CHECK_THAT(error, Contains("uses version " + std::to_string(GKD_FILTER_API_VERSION)));
     CHECK_THAT(error, Contains("rebuild the plugin"));
+}
+
+TEST_CASE("a plugin built for API version 1 is refused naming versions 1 and 2")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    CHECK(registry.find("version_one", error) == nullptr);
+    CHECK_THAT(error, Contains("version_one.so"));
+    CHECK_THAT(error, Contains("built for filter API version 1,"));
+    CHECK_THAT(error, Contains("uses version 2"));
+}
+
+TEST_CASE("a plugin's progress callback can cancel its run")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    const FilterPlugin* tiny = registry.find("tiny", error);
+    REQUIRE(tiny);
+    std::vector<double> params;
+    REQUIRE(tiny->resolve_params({}, params, error));
+    std::vector<float> lab(64 * 64 * 3, 1.0f), out(lab.size());
+    LayerImages layers;
+    layers.inputs["indirect_lab"]  = lab.data();
+    layers.outputs["indirect_lab"] = out.data();
+    int calls                      = 0;
+    CHECK_FALSE(tiny->run(64, 64, layers, params, 1, error, [&](double) {
+        ++calls;
+        return true;
+    }));
+    CHECK(calls == 1);
+    CHECK_THAT(error, Contains("'tiny' was cancelled"));
+    CHECK(tiny->run(64, 64, layers, params, 1, error, [](double) { return false; }));
 }
 
 TEST_CASE("an unknown filter name is refused with the closest known name")
