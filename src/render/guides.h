@@ -4,7 +4,7 @@
 //                   transmittance x sigma_s x phase x transmittance to each
 //                   light, plus the background seen through the medium;
 //   guide_indirect  the same quadrature over a multiple-scattering fluence
-//                   from a few orders of discrete-ordinates sweeps on a
+//                   from orders of discrete-ordinates sweeps on a
 //                   coarse grid, plus a geometric tail;
 //   optical_depth   along the camera ray.
 // They are biased approximations by design: the denoiser regresses the noisy
@@ -18,9 +18,12 @@
 namespace gk {
 
 struct GuideSettings {
-    int grid_cells        = 64; // coarse grid cells along the medium's longest axis
-    int scattering_orders = 6;  // orders of the sweeps before the geometric tail
-    int threads           = 0;  // 0: all hardware threads
+    int grid_cells = 64; // coarse grid cells along the medium's longest axis
+    // Orders of the sweeps before the geometric tail. On Cloud, 6 orders
+    // correlated 0.921 with the rendered indirect light, 24 orders 0.950, and
+    // 48 no better; 24 cut the denoiser's indirect error by 9 %.
+    int scattering_orders = 24;
+    int threads           = 0; // 0: all hardware threads
 };
 
 /// Writes guide_direct, guide_indirect and optical_depth of every pixel.
