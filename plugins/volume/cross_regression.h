@@ -49,7 +49,7 @@ constexpr int kMaxTerms  = kMaxGuides + 1;
 
 /// The sums of one pixel-channel's normal equations: sum w x_i x_j for
 /// i <= j, then sum w x_i y, x_0 = 1.
-inline int num_sums(int guides)
+constexpr int num_sums(int guides)
 {
     const int m = guides + 1;
     return m * (m + 1) / 2 + m;
@@ -91,22 +91,124 @@ inline float solve_intercept(const float* sums, int guides, float ridge)
     return float(x[0]);
 }
 
-/// Box mean over (2f+1) along a row of `n`, clipped at the ends.
-inline void box_row(const float* in, int n, int f, float* out)
+/// Box mean over (2f+1) along a row of `n`, clipped at the ends. `in` has f
+/// zeros before and after its n values, so the sum of each window is 2f+1
+/// shifted, vectorisable adds; `inv_count[x]` is 1 / the clipped window's size.
+inline void box_row(const float* __restrict in, int n, int f,
+                    const float* __restrict inv_count, float* __restrict out)
 {
-    float sum = 0;
-    int lo = 0, hi = -1; // the window [lo, hi] of the running sum
-    for (int x = 0; x < n; ++x) {
-        const int want_hi = std::min(n - 1, x + f), want_lo = std::max(0, x - f);
-        while (hi < want_hi)
-            sum += in[++hi];
-        while (lo < want_lo)
-            sum -= in[lo++];
-        out[x] = sum / float(hi - lo + 1);
-    }
+    for (int x = 0; x < n; ++x)
+        out[x] = in[x];
+    for (int o = 1; o <= 2 * f; ++o)
+        for (int x = 0; x < n; ++x)
+            out[x] += in[x + o];
+    for (int x = 0; x < n; ++x)
+        out[x] *= inv_count[x];
 }
 
 } // namespace detail
+
+/// The per-pixel distance of every pixel of row y to its neighbour at offset
+/// (dx, dy), q clamped into the image (a patch that reaches past the border
+/// compares with the edge pixels).
+inline void distance_row(const RegressionInputs& in, int width, int height, int y, int dx,
+                         int dy, float k2, float* __restrict out)
+{
+    const int qy     = std::clamp(y + dy, 0, height - 1);
+    const size_t row = size_t(y) * width, qrow = size_t(qy) * width;
+    const float scale = 1.0f / 3;
+    auto pixel        = [&](int x, int qx) {
+        float d = 0;
+        for (int c = 0; c < 3; ++c) {
+            const float vp = in.variance.c[c][row + x], vq = in.variance.c[c][qrow + qx];
+            const float du =
+                in.weight_source.c[c][row + x] - in.weight_source.c[c][qrow + qx];
+            d += (du * du - (vp + std::min(vp, vq))) / (1e-10f + (vp + vq) * k2);
+        }
+        return d * scale;
+    };
+    const int x_lo = std::clamp(-dx, 0, width), x_hi = std::clamp(width - dx, 0, width);
+    for (int x = 0; x < x_lo; ++x)
+        out[x] = pixel(x, std::clamp(x + dx, 0, width - 1));
+    // The interior, where q = p + dx needs no clamp: one vectorisable loop.
+    {
+        const float* __restrict u[3]  = {in.weight_source.c[0] + row,
+                                         in.weight_source.c[1] + row,
+                                         in.weight_source.c[2] + row};
+        const float* __restrict uq[3] = {in.weight_source.c[0] + qrow + dx,
+                                         in.weight_source.c[1] + qrow + dx,
+                                         in.weight_source.c[2] + qrow + dx};
+        const float* __restrict v[3]  = {in.variance.c[0] + row, in.variance.c[1] + row,
+                                         in.variance.c[2] + row};
+        const float* __restrict vq[3] = {in.variance.c[0] + qrow + dx,
+                                         in.variance.c[1] + qrow + dx,
+                                         in.variance.c[2] + qrow + dx};
+        for (int x = x_lo; x < x_hi; ++x) {
+            float d = 0;
+            for (int c = 0; c < 3; ++c) {
+                const float du = u[c][x] - uq[c][x];
+                d += (du * du - (v[c][x] + std::min(v[c][x], vq[c][x]))) /
+                     (1e-10f + (v[c][x] + vq[c][x]) * k2);
+            }
+            out[x] = d * scale;
+        }
+    }
+    for (int x = std::max(x_hi, x_lo); x < width; ++x)
+        out[x] = pixel(x, std::clamp(x + dx, 0, width - 1));
+}
+
+/// Adds w * x_i x_j and w * x_i y of one row's pixels [x_lo, x_hi) at one
+/// offset into their sums, for each channel: the hot loop. Each sum is one
+/// loop over contiguous x, which vectorises (one fused loop over all the
+/// sums measured 1.7x slower: GCC does not vectorise it).
+inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx, int dy,
+                           int x_lo, int x_hi, const float* __restrict weight,
+                           float* __restrict row_sums, float* __restrict scratch)
+{
+    const int guides = int(in.guides.size());
+    const int nsums  = detail::num_sums(guides);
+    const size_t p0  = size_t(y) * width;
+    const size_t q0  = p0 + ptrdiff_t(dy) * width + dx;
+    const int n      = x_hi - x_lo;
+    for (int c = 0; c < 3; ++c) {
+        // Scratch rows: the guide differences.
+        float* __restrict dg[detail::kMaxGuides];
+        for (int j = 0; j < guides; ++j) {
+            dg[j]                      = scratch + size_t(j) * width;
+            const float* __restrict gq = in.guides[size_t(j)].c[c] + q0 + x_lo;
+            const float* __restrict gp = in.guides[size_t(j)].c[c] + p0 + x_lo;
+            for (int i = 0; i < n; ++i)
+                dg[j][i] = gq[i] - gp[i];
+        }
+        const float* __restrict yq = in.target.c[c] + q0 + x_lo;
+        const float* __restrict w  = weight + x_lo;
+        float* __restrict acc      = row_sums + size_t(c) * nsums * width + x_lo;
+        // Entry order as solve_intercept reads it: (0,0), (0,1).., (1,1).., then x_i y.
+        int e = 0;
+        for (int a = 0; a <= guides; ++a)
+            for (int b = a; b <= guides; ++b, ++e) {
+                float* __restrict out = acc + size_t(e) * width;
+                if (a == 0 && b == 0)
+                    for (int i = 0; i < n; ++i)
+                        out[i] += w[i];
+                else if (a == 0)
+                    for (int i = 0; i < n; ++i)
+                        out[i] += w[i] * dg[b - 1][i];
+                else
+                    for (int i = 0; i < n; ++i)
+                        out[i] += w[i] * dg[a - 1][i] * dg[b - 1][i];
+            }
+        for (int a = 0; a <= guides; ++a, ++e) {
+            float* __restrict out = acc + size_t(e) * width;
+            if (a == 0)
+                for (int i = 0; i < n; ++i)
+                    out[i] += w[i] * yq[i];
+            else
+                for (int i = 0; i < n; ++i)
+                    out[i] += w[i] * dg[a - 1][i] * yq[i];
+        }
+    }
+}
 
 /// out(p) for the rows [y0, y1): the regression estimate at every pixel.
 /// `out` is planar RGB of the whole image.
@@ -121,78 +223,65 @@ inline void cross_regression_band(const RegressionInputs& in, int width, int hei
     const int rows   = y1 - y0;
     // Distance rows cover the band and the patch's reach above and below it.
     const int d0 = std::max(0, y0 - f), d1 = std::min(height, y1 + f);
-    const int drows = d1 - d0;
-    std::vector<float> raw(size_t(drows) * width), horizontal(size_t(drows) * width);
-    std::vector<float> weight(static_cast<size_t>(width));
-    std::vector<float> sums(size_t(rows) * width * 3 * nsums, 0.0f);
+    const int drows     = d1 - d0;
+    const size_t padded = size_t(width) + kLanes; // whole vectors at the row's end
+    // Raw distance rows with f zeros on either side, for box_row.
+    const size_t raw_stride = size_t(width) + 2 * size_t(f);
+    std::vector<float> raw(size_t(drows) * raw_stride, 0.0f),
+        horizontal(size_t(drows) * padded, 0.0f);
+    std::vector<float> distance(padded, 0.0f), weight(padded, 0.0f);
+    std::vector<float> scratch(size_t(std::max(1, guides)) * width);
+    std::vector<float> inv_count(static_cast<size_t>(width));
+    for (int x = 0; x < width; ++x)
+        inv_count[size_t(x)] =
+            1.0f / float(std::min(width - 1, x + f) - std::max(0, x - f) + 1);
+    // Per band row, channel and entry, a row of sums.
+    std::vector<float> sums(size_t(rows) * 3 * nsums * width, 0.0f);
+    const float k2 = s.k * s.k;
 
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {
-            // Per-pixel distances, with q clamped into the image: a patch that
-            // reaches past the border compares with the edge pixels.
             for (int y = d0; y < d1; ++y) {
-                const int qy = std::clamp(y + dy, 0, height - 1);
-                float* row   = &raw[size_t(y - d0) * width];
-                for (int x = 0; x < width; ++x) {
-                    const int qx   = std::clamp(x + dx, 0, width - 1);
-                    const size_t p = size_t(y) * width + x, q = size_t(qy) * width + qx;
-                    float d = 0;
-                    for (int c = 0; c < 3; ++c) {
-                        const float vp = in.variance.c[c][p], vq = in.variance.c[c][q];
-                        const float du =
-                            in.weight_source.c[c][p] - in.weight_source.c[c][q];
-                        d += (du * du - (vp + std::min(vp, vq))) /
-                             (1e-10f + (vp + vq) * s.k * s.k);
-                    }
-                    row[x] = d * (1.0f / 3);
-                }
+                float* row = &raw[size_t(y - d0) * raw_stride];
+                distance_row(in, width, height, y, dx, dy, k2, row + f);
+                box_row(row, width, f, inv_count.data(),
+                        &horizontal[size_t(y - d0) * padded]);
             }
-            for (int y = 0; y < drows; ++y)
-                box_row(&raw[size_t(y) * width], width, f,
-                        &horizontal[size_t(y) * width]);
+            const int x_lo = std::max(0, -dx), x_hi = std::min(width, width - dx);
+            if (x_lo >= x_hi) continue;
             for (int y = y0; y < y1; ++y) {
                 const int qy = y + dy;
                 if (qy < 0 || qy >= height) continue;
                 // The vertical box mean of the patch distances, then the weights.
                 const int lo = std::max(d0, y - f), hi = std::min(d1 - 1, y + f);
-                const float inv_rows = 1.0f / float(hi - lo + 1);
-                for (int x = 0; x < width; ++x) {
-                    float d = 0;
-                    for (int yy = lo; yy <= hi; ++yy)
-                        d += horizontal[size_t(yy - d0) * width + x];
-                    weight[x] = std::exp(-std::max(0.0f, d * inv_rows));
+                std::fill(distance.begin(), distance.end(), 0.0f);
+                for (int yy = lo; yy <= hi; ++yy) {
+                    const float* __restrict h = &horizontal[size_t(yy - d0) * padded];
+                    float* __restrict d       = distance.data();
+                    for (int x = 0; x < width; ++x)
+                        d[x] += h[x];
                 }
-                const int x_lo = std::max(0, -dx), x_hi = std::min(width, width - dx);
-                for (int c = 0; c < 3; ++c) {
-                    const float* target = in.target.c[c];
-                    for (int x = x_lo; x < x_hi; ++x) {
-                        const size_t p = size_t(y) * width + x,
-                                     q = p + ptrdiff_t(dy) * width + dx;
-                        const float w  = weight[x];
-                        float xs[kMaxTerms];
-                        xs[0] = 1;
-                        for (int j = 0; j < guides; ++j)
-                            xs[j + 1] = in.guides[size_t(j)].c[c][q] -
-                                        in.guides[size_t(j)].c[c][p];
-                        float* acc =
-                            &sums[((size_t(y - y0) * width + x) * 3 + c) * nsums];
-                        int k = 0;
-                        for (int i = 0; i <= guides; ++i)
-                            for (int j = i; j <= guides; ++j)
-                                acc[k++] += w * xs[i] * xs[j];
-                        const float yq = target[q];
-                        for (int i = 0; i <= guides; ++i)
-                            acc[k++] += w * xs[i] * yq;
-                    }
+                const vfloat scale(-float(M_LOG2E) / float(hi - lo + 1));
+                for (int x = 0; x < width; x += kLanes) {
+                    const vfloat d(&distance[size_t(x)]);
+                    weight_exp2(OIIO::simd::min(d * scale, vfloat::Zero()))
+                        .store(&weight[size_t(x)]);
                 }
+                accumulate_row(in, width, y, dx, dy, x_lo, x_hi, weight.data(),
+                               &sums[size_t(y - y0) * 3 * nsums * width], scratch.data());
             }
         }
+    float entries[num_sums(kMaxGuides)];
     for (int y = y0; y < y1; ++y)
-        for (int x = 0; x < width; ++x)
-            for (int c = 0; c < 3; ++c) {
-                const float* acc = &sums[((size_t(y - y0) * width + x) * 3 + c) * nsums];
-                out.c[c][size_t(y) * width + x] = solve_intercept(acc, guides, s.ridge);
+        for (int c = 0; c < 3; ++c) {
+            const float* row_sums = &sums[(size_t(y - y0) * 3 + c) * nsums * width];
+            for (int x = 0; x < width; ++x) {
+                for (int e = 0; e < nsums; ++e)
+                    entries[e] = row_sums[size_t(e) * width + x];
+                out.c[c][size_t(y) * width + x] =
+                    solve_intercept(entries, guides, s.ridge);
             }
+        }
 }
 
 } // namespace gkf

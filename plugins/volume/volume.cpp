@@ -2,6 +2,7 @@
 // each by NL-means weights across the two half buffers and a first-order
 // regression on gkrender's noise-free single- and multiple-scattering guides
 // (as NFOR does with surface features). See docs/denoiser.md.
+#include <array>
 #include <atomic>
 #include <mutex>
 
@@ -12,13 +13,16 @@ namespace {
 
 using namespace gkf;
 
-enum Param { kRadius };
+enum Param { kRadius, kSelect };
 
 constexpr gkd_param_desc kParams[] = {
-    param("radius", GKD_PARAM_INT, 8.0, 1.0, 32.0, false,
-          "window half-width n: the regression window is (2n+1)x(2n+1) pixels"),
+    param("radius", GKD_PARAM_INT, 10.0, 1.0, 32.0, false,
+          "half-width n of the larger window: (2n+1)x(2n+1) pixels"),
+    param("select", GKD_PARAM_INT, 1.0, 0.0, 1.0, false,
+          "1: choose per pixel between windows of n and 3n/5; 0: n only"),
 };
 static_assert(param_at(kParams, kRadius, "radius"));
+static_assert(param_at(kParams, kSelect, "select"));
 
 // Inputs, in this order.
 enum Input {
@@ -50,8 +54,14 @@ const char kHelp[] =
     "  multiple-scattering estimates) centred at p; the fit's value at p.\n"
     "The result is the mean of the two halves' estimates. Because the weights\n"
     "of A come from B, A's noise does not choose its own weights.\n"
+    "This is done for two windows, (2n+1)^2 and about (6n/5+1)^2, and per pixel\n"
+    "the one with the lower estimated error is kept: the error of A's estimate\n"
+    "is measured against B's values less B's variance (and the other way\n"
+    "round), averaged over 25x25 pixels; the choice is smoothed over 13x13.\n"
     "There is nothing to tune: the bandwidth is in units of the measured\n"
-    "variance. The guides come from gkrender (docs/aovs.md).\n" GKF_BORDER_HELP "\n"
+    "variance. The guides come from gkrender (docs/aovs.md).\n"
+    "Border: windows and patches are clipped to the image and the fit uses\n"
+    "the pixels inside; a window larger than the image is allowed.\n"
     "References: B. Bitterli et al., Nonlinearly weighted first-order regression\n"
     "for denoising Monte Carlo renderings, EGSR 2016; F. Rousselle et al.,\n"
     "Adaptive rendering with non-local means filtering, SIGGRAPH Asia 2012;\n"
@@ -80,13 +90,86 @@ private:
     bool stop_ = false;
 };
 
-constexpr int kBandRows = 8;
+// Taller bands share more of the patch's distance rows (2 x 3 above and
+// below each band); 32 rows keep a band's sums near the L2 cache at 2K.
+constexpr int kBandRows = 32;
+// The error estimate of one pixel is noise with a little bias in it: it is
+// averaged over 25x25 pixels before the choice, and the choice over 13x13.
+// (Measured on Cloud and Smoke, 160^2: 9x9 and 5x5 chose worse on Cloud at
+// 16 spp than a fixed window.)
+constexpr int kErrorRadius  = 12;
+constexpr int kChoiceRadius = 6;
 
-/// Filters one light layer: both halves, each weighted by the other.
+/// Separable box mean of radius r over a w x h plane, clipped at the borders.
+std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
+{
+    std::vector<float> tmp(in.size()), out(in.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float s      = 0;
+            const int lo = std::max(0, x - r), hi = std::min(w - 1, x + r);
+            for (int k = lo; k <= hi; ++k)
+                s += in[size_t(y) * w + k];
+            tmp[size_t(y) * w + x] = s / float(hi - lo + 1);
+        }
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float s      = 0;
+            const int lo = std::max(0, y - r), hi = std::min(h - 1, y + r);
+            for (int k = lo; k <= hi; ++k)
+                s += tmp[size_t(k) * w + x];
+            out[size_t(y) * w + x] = s / float(hi - lo + 1);
+        }
+    return out;
+}
+
+/// Dual-buffer error estimate of one candidate's two half estimates: A's
+/// estimate against B's values and B's against A's, less the halves' own
+/// variance (an estimate independent of a half's noise), summed over channels.
+std::vector<float> estimated_error(const std::array<Planes3, 2>& estimate,
+                                   const Planes3& half_a, const Planes3& half_b,
+                                   const Planes3& half_variance)
+{
+    std::vector<float> e(half_a.size());
+    for (size_t i = 0; i < e.size(); ++i) {
+        float sum = 0;
+        for (int c = 0; c < 3; ++c) {
+            const float da = estimate[0].c[c][i] - half_b.c[c][i];
+            const float db = estimate[1].c[c][i] - half_a.c[c][i];
+            sum += 0.5f * (da * da + db * db) - half_variance.c[c][i];
+        }
+        e[i] = sum;
+    }
+    return box_blur(e, half_a.width, half_a.height, kErrorRadius);
+}
+
+/// Per pixel, the fraction of its neighbourhood where the larger window's
+/// estimated error is the lower one.
+std::vector<float> choose_larger(const std::array<Planes3, 2>& small,
+                                 const std::array<Planes3, 2>& large,
+                                 const Planes3& half_a, const Planes3& half_b,
+                                 const Planes3& half_variance)
+{
+    const std::vector<float> small_error =
+        estimated_error(small, half_a, half_b, half_variance);
+    const std::vector<float> large_error =
+        estimated_error(large, half_a, half_b, half_variance);
+    std::vector<float> larger(small_error.size());
+    for (size_t i = 0; i < larger.size(); ++i)
+        larger[i] = large_error[i] < small_error[i] ? 1.0f : 0.0f;
+    return box_blur(larger, half_a.width, half_a.height, kChoiceRadius);
+}
+
+/// Filters one light layer: both halves, each weighted by the other, for
+/// each candidate radius (one, or the smaller and the larger); per pixel the
+/// one with the lower estimated error is kept, blended over the choice's
+/// neighbourhood.
 bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, float* out,
-                  const CrossRegressionSettings& settings, Progress& progress)
+                  const CrossRegressionSettings& settings, const std::vector<int>& radii,
+                  Progress& progress)
 {
     const int w = job->width, h = job->height;
+    const size_t n        = size_t(w) * h;
     const Planes3 half_a  = deinterleave(input_pixels(job, a), w, h, 0);
     const Planes3 half_b  = deinterleave(input_pixels(job, b), w, h, 0);
     Planes3 half_variance = deinterleave(input_pixels(job, variance), w, h, 0);
@@ -98,26 +181,41 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
         deinterleave(input_pixels(job, kGuideIndirect), w, h, 0);
     const std::vector<Planes3View> guides = {guide_direct.view(), guide_indirect.view()};
 
-    Planes3 estimate[2]              = {Planes3(w, h, 0), Planes3(w, h, 0)};
     const RegressionInputs inputs[2] = {
         {half_a.view(), half_b.view(), half_variance.view(), guides},
         {half_b.view(), half_a.view(), half_variance.view(), guides},
     };
     const int bands = (h + kBandRows - 1) / kBandRows;
+    const int ncand = int(radii.size());
+    std::vector<std::array<Planes3, 2>> estimate(static_cast<size_t>(ncand));
+    for (auto& e : estimate)
+        e = {Planes3(w, h, 0), Planes3(w, h, 0)};
     for_each_index(
-        2 * bands, job->nthreads,
+        ncand * 2 * bands, job->nthreads,
         [&](int task) {
             if (progress.stopped()) return;
-            const int half = task / bands, y0 = (task % bands) * kBandRows;
-            cross_regression_band(inputs[half], w, h, y0, std::min(h, y0 + kBandRows),
-                                  settings, estimate[half]);
+            const int cand = task / (2 * bands), half = task / bands % 2;
+            const int y0              = (task % bands) * kBandRows;
+            CrossRegressionSettings s = settings;
+            s.radius                  = radii[size_t(cand)];
+            cross_regression_band(inputs[half], w, h, y0, std::min(h, y0 + kBandRows), s,
+                                  estimate[size_t(cand)][size_t(half)]);
             progress.advance();
         },
         1);
     if (progress.stopped()) return false;
-    for (size_t i = 0, n = size_t(w) * h; i < n; ++i)
-        for (int c = 0; c < 3; ++c)
-            out[3 * i + c] = 0.5f * (estimate[0].c[c][i] + estimate[1].c[c][i]);
+    const std::vector<float> larger =
+        ncand == 2
+            ? choose_larger(estimate[0], estimate[1], half_a, half_b, half_variance)
+            : std::vector<float>(n, 0.0f);
+    const std::array<Planes3, 2>& e0 = estimate.front();
+    const std::array<Planes3, 2>& e1 = estimate.back();
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) {
+            const float small_value = 0.5f * (e0[0].c[c][i] + e0[1].c[c][i]);
+            const float large_value = 0.5f * (e1[0].c[c][i] + e1[1].c[c][i]);
+            out[3 * i + c] = small_value + larger[i] * (large_value - small_value);
+        }
     return true;
 }
 
@@ -126,12 +224,17 @@ int run(const gkd_filter_job* job)
     try {
         CrossRegressionSettings settings;
         settings.radius = int(job->params[kRadius]);
+        // Smaller first: the blend weight t goes from the small to the large.
+        std::vector<int> radii = {settings.radius};
+        const int small        = std::max(1, (3 * settings.radius + 2) / 5);
+        if (job->params[kSelect] != 0 && small < settings.radius)
+            radii.insert(radii.begin(), small);
         const int bands = (job->height + kBandRows - 1) / kBandRows;
-        Progress progress(job, 2 * 2 * bands);
+        Progress progress(job, 2 * 2 * int(radii.size()) * bands);
         if (!filter_light(job, kDirectA, kDirectB, kDirectVariance,
-                          output_pixels(job, kDirect), settings, progress) ||
+                          output_pixels(job, kDirect), settings, radii, progress) ||
             !filter_light(job, kIndirectA, kIndirectB, kIndirectVariance,
-                          output_pixels(job, kIndirect), settings, progress))
+                          output_pixels(job, kIndirect), settings, radii, progress))
             return GKD_RUN_CANCELLED;
         return GKD_RUN_OK;
     } catch (const std::exception& e) {

@@ -1,4 +1,4 @@
-# Tests of the filter plugin host and of the four filters, run through the
+# Tests of the filter plugin host and of the filters, run through the
 # built plugins exactly as gkdenoise loads them.
 
 # Out-of-tree plugins, built from one source into their own folder (never the
@@ -22,7 +22,7 @@ gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1" out_of_tree_plugin
 gk_add_test_plugin(version_one 1 v1_plugin.c)
 
 add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
-                                    $<TARGET_OBJECTS:gk_catch_main>)
+                                    test_volume_filter.cpp $<TARGET_OBJECTS:gk_catch_main>)
 target_link_libraries(test_denoise_filters PRIVATE gk_denoise_plugins Catch2::Catch2)
 target_compile_definitions(test_denoise_filters PRIVATE
     GK_TEST_BUILT_PLUGIN_DIR="${PROJECT_BINARY_DIR}/${GK_PLUGIN_SUBDIR}"

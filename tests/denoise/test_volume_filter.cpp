@@ -1,0 +1,589 @@
+// The `volume` filter (plugins/volume) run through the built plugin as
+// gkdenoise loads it: against a naive double-precision reference written
+// straight from the algorithm documented in plugins/volume/cross_regression.h,
+// and against what it must do to constant images, pure noise and edges.
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "filter_test_support.h"
+
+using namespace gk;
+using namespace gk::test;
+
+namespace {
+
+// Fixed inside the plugin (CrossRegressionSettings); radius is its only
+// parameter.
+constexpr int kPatchRadius = 3;
+constexpr double kK        = 1.0;
+constexpr double kRidge    = 1e-3;
+
+/// Every layer the plugin reads, interleaved RGB, and the two it writes.
+struct VolumeImages {
+    int width, height;
+    std::vector<float> direct_a, direct_b, direct_variance;
+    std::vector<float> indirect_a, indirect_b, indirect_variance;
+    std::vector<float> guide_direct, guide_indirect;
+
+    VolumeImages(int w, int h)
+        : width(w), height(h), direct_a(size()), direct_b(size()),
+          direct_variance(size()), indirect_a(size()), indirect_b(size()),
+          indirect_variance(size()), guide_direct(size()), guide_indirect(size())
+    {
+    }
+    size_t size() const { return size_t(width) * height * 3; }
+    size_t at(int x, int y, int c) const { return 3 * (size_t(y) * width + x) + c; }
+};
+
+struct Light {
+    std::vector<float> direct, indirect;
+};
+
+/// The layers of `img` under their filter_plugin.h names.
+LayerImages layers_of(const VolumeImages& img, Light& out)
+{
+    LayerImages layers;
+    layers.inputs = {{"direct_a", img.direct_a.data()},
+                     {"direct_b", img.direct_b.data()},
+                     {"direct_variance", img.direct_variance.data()},
+                     {"indirect_a", img.indirect_a.data()},
+                     {"indirect_b", img.indirect_b.data()},
+                     {"indirect_variance", img.indirect_variance.data()},
+                     {"guide_direct", img.guide_direct.data()},
+                     {"guide_indirect", img.guide_indirect.data()}};
+    out.direct.assign(img.size(), -1.0f);
+    out.indirect.assign(img.size(), -1.0f);
+    layers.outputs = {{"direct", out.direct.data()}, {"indirect", out.indirect.data()}};
+    return layers;
+}
+
+const FilterPlugin& volume_plugin(Variant variant = Variant::Default)
+{
+    std::string error;
+    const FilterPlugin* plugin = built_plugins(variant).find("volume", error);
+    INFO(error);
+    REQUIRE(plugin);
+    return *plugin;
+}
+
+/// Runs the volume filter with one window of `radius` (select=0), or with
+/// the per-pixel choice between two (select=1); fails the test on error.
+Light run_volume(const VolumeImages& img, int radius, int nthreads = 2,
+                 Variant variant = Variant::Default, int select = 0)
+{
+    const FilterPlugin& plugin = volume_plugin(variant);
+    std::string error;
+    std::vector<double> params;
+    REQUIRE(plugin.resolve_params(
+        {{"radius", std::to_string(radius)}, {"select", std::to_string(select)}}, params,
+        error));
+    Light out;
+    const LayerImages layers = layers_of(img, out);
+    const bool ok = plugin.run(img.width, img.height, layers, params, nthreads, error);
+    INFO(error);
+    REQUIRE(ok);
+    return out;
+}
+
+// --- The naive reference --------------------------------------------------------
+
+/// The intercept of the 3x3 system a beta = rhs after the ridge solve_intercept
+/// adds to the slopes' diagonal, by Cramer's rule.
+double ridge_intercept(double a[3][3], const double rhs[3])
+{
+    for (int i = 1; i < 3; ++i)
+        a[i][i] += kRidge * (1e-8 * a[0][0] + a[i][i]) + 1e-12;
+    auto det = [](const double m[3][3]) {
+        return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+               m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+               m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    };
+    double first[3][3];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            first[i][j] = j == 0 ? rhs[i] : a[i][j];
+    return det(first) / det(a);
+}
+
+/// One half buffer's estimate at every pixel (interleaved RGB): weights from
+/// NL-means on `source` (the other half, of variance 2 * full_variance), a
+/// weighted least-squares fit of `target` on the two guides centred at p.
+std::vector<double> naive_half(const VolumeImages& img, const std::vector<float>& target,
+                               const std::vector<float>& source,
+                               const std::vector<float>& full_variance, int radius)
+{
+    const int w = img.width, h = img.height, f = kPatchRadius;
+    auto u = [&](int x, int y, int c) { return double(source[img.at(x, y, c)]); };
+    auto v = [&](int x, int y, int c) { return 2.0 * full_variance[img.at(x, y, c)]; };
+    // Distance between pixels p' and q', the mean of the three channels' terms.
+    auto pixel_distance = [&](int px, int py, int qx, int qy) {
+        double d = 0;
+        for (int c = 0; c < 3; ++c) {
+            const double vp = v(px, py, c), vq = v(qx, qy, c);
+            const double du = u(px, py, c) - u(qx, qy, c);
+            d += (du * du - (vp + std::min(vp, vq))) / (1e-10 + kK * kK * (vp + vq));
+        }
+        return d / 3;
+    };
+    // The patch distance: patch positions p' inside the image, q' = p' + d
+    // clamped to it.
+    auto patch_distance = [&](int px, int py, int dx, int dy) {
+        double sum = 0;
+        int count  = 0;
+        for (int oy = -f; oy <= f; ++oy)
+            for (int ox = -f; ox <= f; ++ox) {
+                const int x = px + ox, y = py + oy;
+                if (x < 0 || y < 0 || x >= w || y >= h) continue;
+                sum += pixel_distance(x, y, std::clamp(x + dx, 0, w - 1),
+                                      std::clamp(y + dy, 0, h - 1));
+                ++count;
+            }
+        return sum / count;
+    };
+    std::vector<double> out(img.size());
+    for (int py = 0; py < h; ++py)
+        for (int px = 0; px < w; ++px)
+            for (int c = 0; c < 3; ++c) {
+                double a[3][3] = {}, rhs[3] = {};
+                for (int dy = -radius; dy <= radius; ++dy)
+                    for (int dx = -radius; dx <= radius; ++dx) {
+                        const int qx = px + dx, qy = py + dy;
+                        if (qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                        const double weight =
+                            std::exp(-std::max(0.0, patch_distance(px, py, dx, dy)));
+                        const size_t p = img.at(px, py, c), q = img.at(qx, qy, c);
+                        const double x[3] = {
+                            1.0, double(img.guide_direct[q]) - img.guide_direct[p],
+                            double(img.guide_indirect[q]) - img.guide_indirect[p]};
+                        for (int i = 0; i < 3; ++i) {
+                            for (int j = 0; j < 3; ++j)
+                                a[i][j] += weight * x[i] * x[j];
+                            rhs[i] += weight * x[i] * target[q];
+                        }
+                    }
+                out[img.at(px, py, c)] = ridge_intercept(a, rhs);
+            }
+    return out;
+}
+
+/// The mean of both halves' estimates, each weighted by the other half.
+std::vector<double> naive_light(const VolumeImages& img, const std::vector<float>& a,
+                                const std::vector<float>& b,
+                                const std::vector<float>& variance, int radius)
+{
+    const std::vector<double> from_a = naive_half(img, a, b, variance, radius);
+    const std::vector<double> from_b = naive_half(img, b, a, variance, radius);
+    std::vector<double> out(img.size());
+    for (size_t i = 0; i < out.size(); ++i)
+        out[i] = 0.5 * (from_a[i] + from_b[i]);
+    return out;
+}
+
+// --- Test images ------------------------------------------------------------------
+
+/// A smooth positive light with a step, half buffers of it plus Gaussian noise
+/// of a random per-pixel variance, and guides close to (not equal to) it, so
+/// that the weights spread over (0, 1] and the slopes are neither 0 nor exact.
+void random_light(VolumeImages& img, std::mt19937& rng, double level,
+                  std::vector<float>& a, std::vector<float>& b,
+                  std::vector<float>& variance, std::vector<float>& guide)
+{
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const double truth =
+                    level * (1.5 + 0.5 * std::sin(0.4 * x + c) * std::cos(0.3 * y - c)) +
+                    (x > img.width / 2 ? 0.4 * level : 0.0);
+                const size_t i = img.at(x, y, c);
+                variance[i]    = float(level * level * (0.005 + 0.05 * uniform(rng)));
+                const double half_sigma = std::sqrt(2.0 * variance[i]);
+                a[i]     = float(std::max(0.01, truth + half_sigma * normal(rng)));
+                b[i]     = float(std::max(0.01, truth + half_sigma * normal(rng)));
+                guide[i] = float(truth + 0.2 * level * uniform(rng));
+            }
+}
+
+VolumeImages random_images(int w, int h, unsigned seed)
+{
+    std::mt19937 rng(seed);
+    VolumeImages img(w, h);
+    random_light(img, rng, 1.0, img.direct_a, img.direct_b, img.direct_variance,
+                 img.guide_direct);
+    random_light(img, rng, 0.3, img.indirect_a, img.indirect_b, img.indirect_variance,
+                 img.guide_indirect);
+    return img;
+}
+
+struct Case {
+    int width, height, radius;
+    int zero_variance_columns; // of the direct light, from the left
+};
+
+// 23x17: clipped windows and patches on every side. Radius 1: the smallest
+// window. Radius 8 (the default): a 17x17 window, as tall as the image.
+// 6x17 with radius 5: an image narrower than the 11x11 window and the 7x7
+// patch. 23x4 with radius 2: fewer rows than a band of the plugin. 9x41:
+// taller than a band (8 or 32 rows), so that band edges fall inside it.
+// Zero variance, as where every sample of a pixel agreed (the environment
+// seen straight through thin medium): two such pixels that differ are
+// infinitely far apart, per-pixel distances of ~1e9 next to ones of ~1,
+// which a running sum of the distances along a row would not survive.
+const Case kCases[] = {{23, 17, 1, 0}, {23, 17, 3, 0}, {23, 17, 8, 0}, {6, 17, 5, 0},
+                       {23, 4, 2, 0},  {9, 41, 4, 0},  {23, 17, 3, 4}};
+
+// The plugin sums the normal equations in float over at most 391 window
+// terms (the whole 23x17 image), computes the patch distances in float and
+// the weights with an exp2 polynomial of relative error 2.7e-6
+// (plugins/common/window_filter.h); the solve itself is in double. The sums
+// that make the intercept (sum w, sum w y, sum w x_j^2) are of positive
+// terms, so their relative error is below n 2^-24 = 2.3e-5 for n = 391, and
+// a typical one about sqrt(n) 2^-24 = 1.2e-6. The intercept is a weighted
+// mean corrected by the slopes, of a condition of a few on these images, so
+// 1e-4 of the value is four times the worst case of the sums and about 15
+// times the largest difference measured (6e-6, every build). It is tight
+// enough to see the ridge: the reference without it is 2.4e-3 to 8.9e-3
+// off. 1e-6 absolute covers values near 0.
+constexpr double kRelTolerance = 1e-4;
+constexpr double kAbsTolerance = 1e-6;
+
+/// Checks every value of `got` against `want` and returns the largest
+/// difference relative to the tolerance (1 = at the tolerance).
+double check_close(const std::vector<float>& got, const std::vector<double>& want)
+{
+    REQUIRE(got.size() == want.size());
+    double worst = 0, worst_abs = 0;
+    size_t worst_i = 0;
+    for (size_t i = 0; i < got.size(); ++i) {
+        const double diff  = std::abs(got[i] - want[i]);
+        const double ratio = diff / (kAbsTolerance + kRelTolerance * std::abs(want[i]));
+        if (ratio > worst) worst = ratio, worst_abs = diff, worst_i = i;
+    }
+    INFO("worst value " << worst_i << ": got " << got[worst_i] << ", want "
+                        << want[worst_i] << ", difference " << worst_abs << " = " << worst
+                        << " tolerances");
+    CHECK(worst <= 1.0);
+    return worst;
+}
+
+} // namespace
+
+TEST_CASE("the volume filter matches a naive implementation on small random images",
+          "[volume]")
+{
+    unsigned seed = 10;
+    for (const Case& c : kCases) {
+        VolumeImages img = random_images(c.width, c.height, seed++);
+        for (int y = 0; y < c.height; ++y)
+            for (int x = 0; x < c.zero_variance_columns; ++x)
+                for (int ch = 0; ch < 3; ++ch)
+                    img.direct_variance[img.at(x, y, ch)] = 0.0f;
+        const std::vector<double> direct =
+            naive_light(img, img.direct_a, img.direct_b, img.direct_variance, c.radius);
+        const std::vector<double> indirect = naive_light(
+            img, img.indirect_a, img.indirect_b, img.indirect_variance, c.radius);
+        for (Variant variant :
+             {Variant::Default, Variant::CappedV3, Variant::ForcedBaseline}) {
+            INFO(c.width << "x" << c.height << ", radius " << c.radius << ", "
+                         << c.zero_variance_columns << " columns of zero variance, "
+                         << variant_name(variant));
+            const Light got = run_volume(img, c.radius, 2, variant);
+            {
+                INFO("direct");
+                check_close(got.direct, direct);
+            }
+            {
+                INFO("indirect");
+                check_close(got.indirect, indirect);
+            }
+        }
+    }
+}
+
+TEST_CASE("the volume filter returns a constant image unchanged", "[volume]")
+{
+    // Both halves equal and constant: every colour difference is 0, so every
+    // distance is <= 0 and every weight 1, and a constant y fits with zero
+    // slopes whatever the guides and the ridge. Variances are random, a
+    // quarter of them 0; guides are random.
+    std::mt19937 rng(20);
+    std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+    VolumeImages img(29, 21);
+    const float direct[3] = {2.5f, 0.75f, 1.125f}, indirect[3] = {0.3f, 0.05f, 4.0f};
+    for (size_t i = 0; i < img.size(); ++i) {
+        img.direct_a[i] = img.direct_b[i] = direct[i % 3];
+        img.indirect_a[i] = img.indirect_b[i] = indirect[i % 3];
+        img.direct_variance[i]   = uniform(rng) < 0.25f ? 0.0f : uniform(rng);
+        img.indirect_variance[i] = uniform(rng) < 0.25f ? 0.0f : 0.1f * uniform(rng);
+        img.guide_direct[i]      = 3.0f * uniform(rng);
+        img.guide_indirect[i]    = uniform(rng);
+    }
+    const int radius = GENERATE(1, 4, 8);
+    INFO("radius " << radius);
+    const Light out = run_volume(img, radius);
+    // In exact arithmetic the output is the constant. In float, sum w y over
+    // n = (2r+1)^2 equal terms is off by up to (n - 1) 2^-24 of itself, 1.7e-5
+    // for r = 8, and the slopes' sums (sum w x_j y against y sum w x_j), which
+    // cancel only up to rounding, add about as much again: 4e-5 of the value.
+    // Measured: 1.6e-6, 6.7e-6 and 1.6e-5 for r = 1, 4, 8, growing with n.
+    double worst = 0;
+    for (size_t i = 0; i < img.size(); ++i) {
+        const double want_direct = direct[i % 3], want_indirect = indirect[i % 3];
+        worst = std::max({worst, std::abs(out.direct[i] - want_direct) / want_direct,
+                          std::abs(out.indirect[i] - want_indirect) / want_indirect});
+    }
+    INFO("largest relative difference " << worst);
+    CHECK(worst <= 4e-5);
+}
+
+namespace {
+
+/// Mean squared difference from `truth` over the pixels at least `margin`
+/// from every border.
+double interior_mse(const std::vector<float>& values, int w, int h, int margin,
+                    double truth)
+{
+    double sum = 0;
+    size_t n   = 0;
+    for (int y = margin; y < h - margin; ++y)
+        for (int x = margin; x < w - margin; ++x)
+            for (int c = 0; c < 3; ++c, ++n) {
+                const double d = values[3 * (size_t(y) * w + x) + c] - truth;
+                sum += d * d;
+            }
+    return sum / double(n);
+}
+
+} // namespace
+
+TEST_CASE("pure noise of known variance on a flat image falls in variance by at least "
+          "the factor the window predicts",
+          "[volume]")
+{
+    // A flat truth; each half is it plus independent Gaussian noise of
+    // sigma_half. The *_variance layers hold the variance of the FULL mean,
+    // sigma_half^2 / 2, which the plugin doubles for a half. Constant guides
+    // make every regressor g(q) - g(p) zero, so the fit is a weighted mean.
+    //
+    // The bound. For q != p, du = u(p') - u(q') ~ N(0, 2 v_half), so each
+    // distance term du^2 / (2 v_half) - 1 has mean 0 and variance 2, and the
+    // patch distance, a mean of 3 x 49 such terms, has a standard deviation
+    // of about 0.12 (more for small offsets, whose patches overlap, still
+    // < 0.3). A half's estimate is a mean of the N = (2r+1)^2 values of its
+    // window, weighted independently of them (the weights come from the
+    // other half), so its variance is v_half sum w^2 / (sum w)^2 =
+    // v_half (1 + cv^2) / N, cv the weights' coefficient of variation, < 0.3
+    // here. The two halves' errors are uncorrelated: flipping the sign of
+    // A's noise flips A's estimate but leaves the weights A gives B, which
+    // see only squared differences, unchanged. So the output's variance is
+    // (1 + cv^2) v_half / (2N) = (1 + cv^2) / N times the full mean's:
+    //   a reduction by N / (1 + cv^2), between 265 and 289 for r = 8.
+    // Measured over the 112^2 interior of eight noise images: 233 to 314,
+    // mean 282 (the output is correlated over ~17 pixels, so one image's
+    // measured variance is ~9% uncertain). We assert >= N / 2, more than 5
+    // of those uncertainties below the prediction and still far above the
+    // factor 39 of the worst case of weights anywhere in [e^-1, 1]; and
+    // <= 1.5 N, since no weighting of N values beats their plain mean: more
+    // would mean the filter averages beyond its window, or not the noise.
+    const int w = 128, h = 128, radius = 8, N = (2 * radius + 1) * (2 * radius + 1);
+    const double direct_truth = 2.0, direct_sigma = 0.4; // of a half
+    const double indirect_truth = 0.5, indirect_sigma = 0.2;
+    std::mt19937 rng(30);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    VolumeImages img(w, h);
+    for (size_t i = 0; i < img.size(); ++i) {
+        img.direct_a[i]          = float(direct_truth + direct_sigma * normal(rng));
+        img.direct_b[i]          = float(direct_truth + direct_sigma * normal(rng));
+        img.direct_variance[i]   = float(direct_sigma * direct_sigma / 2);
+        img.indirect_a[i]        = float(indirect_truth + indirect_sigma * normal(rng));
+        img.indirect_b[i]        = float(indirect_truth + indirect_sigma * normal(rng));
+        img.indirect_variance[i] = float(indirect_sigma * indirect_sigma / 2);
+        img.guide_direct[i]      = 1.0f;
+        img.guide_indirect[i]    = 0.25f;
+    }
+    const Light out = run_volume(img, radius);
+
+    struct Layer {
+        const char* name;
+        const std::vector<float>&a, &b, &filtered;
+        double truth, sigma;
+    };
+    for (const Layer& l : {Layer{"direct", img.direct_a, img.direct_b, out.direct,
+                                 direct_truth, direct_sigma},
+                           Layer{"indirect", img.indirect_a, img.indirect_b, out.indirect,
+                                 indirect_truth, indirect_sigma}}) {
+        std::vector<float> full(img.size());
+        for (size_t i = 0; i < full.size(); ++i)
+            full[i] = 0.5f * (l.a[i] + l.b[i]);
+        const double input  = interior_mse(full, w, h, radius, l.truth);
+        const double output = interior_mse(l.filtered, w, h, radius, l.truth);
+        const double factor = input / output;
+        INFO(l.name << ": full-mean variance " << input << " (expected "
+                    << l.sigma * l.sigma / 2 << "), filtered " << output << ", reduction "
+                    << factor << " (window N = " << N << ")");
+        // The test's own noise first: 3 x 112^2 samples, error < 2%.
+        CHECK(input == Approx(l.sigma * l.sigma / 2).epsilon(0.05));
+        CHECK(factor >= N / 2.0);
+        CHECK(factor <= 1.5 * N);
+    }
+}
+
+namespace {
+
+/// Value `left` in the columns x < edge, `right` from it on.
+float step(int x, int edge, float left, float right)
+{
+    return x < edge ? left : right;
+}
+
+/// Mean of `values` (channel c) over the (2r+1)^2 window around (x, y),
+/// which must lie inside the image.
+double box_mean(const std::vector<float>& values, int w, int x, int y, int c, int r)
+{
+    double sum = 0;
+    for (int qy = y - r; qy <= y + r; ++qy)
+        for (int qx = x - r; qx <= x + r; ++qx)
+            sum += values[3 * (size_t(qy) * w + qx) + c];
+    return sum / ((2 * r + 1) * (2 * r + 1));
+}
+
+} // namespace
+
+TEST_CASE("an edge in the guides survives", "[volume]")
+{
+    // The direct light steps from 1 to 5 at column 16, the indirect from 0.5
+    // to 3 at column 32; each guide is its light's truth. The edges are more
+    // than a window apart, so near either edge the other guide is flat and
+    // the two guides are never collinear in one window.
+    //
+    // The bound. Near an edge the fit is of two groups of pixels, x = 0 on
+    // p's side and x = the step on the other, and the line through two
+    // groups passes through each group's weighted mean: the intercept is the
+    // weighted mean of p's side, unbiased (but for the ridge's 1e-3 shrinkage
+    // of the slope, < 0.005 here). That side includes at least the
+    // 2r+1 pixels of p's own column, whose patches straddle the edge just as
+    // p's does, so their weights stay in [e^-1, 1] as for pure noise (see the
+    // noise test); with any other weights in [0, 1] a half's estimate then
+    // has a standard deviation of at most 1.2 sigma_half / sqrt(2r+1), and
+    // so does the mean of both halves. Every checked pixel must be within 5
+    // of those. A box blur of the same window would be off by step * r /
+    // (2r+1), about half the step, far beyond that.
+    const int w = 48, h = 26, radius = 6, direct_edge = 16, indirect_edge = 32;
+    const double direct_sigma = 0.5, indirect_sigma = 0.3; // of a half
+    std::mt19937 rng(40);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    VolumeImages img(w, h);
+    std::vector<float> direct_truth(img.size()), indirect_truth(img.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const size_t i        = img.at(x, y, c);
+                direct_truth[i]       = step(x, direct_edge, 1.0f, 5.0f);
+                indirect_truth[i]     = step(x, indirect_edge, 0.5f, 3.0f);
+                img.guide_direct[i]   = direct_truth[i];
+                img.guide_indirect[i] = indirect_truth[i];
+                img.direct_a[i] = float(direct_truth[i] + direct_sigma * normal(rng));
+                img.direct_b[i] = float(direct_truth[i] + direct_sigma * normal(rng));
+                img.direct_variance[i] = float(direct_sigma * direct_sigma / 2);
+                img.indirect_a[i] =
+                    float(indirect_truth[i] + indirect_sigma * normal(rng));
+                img.indirect_b[i] =
+                    float(indirect_truth[i] + indirect_sigma * normal(rng));
+                img.indirect_variance[i] = float(indirect_sigma * indirect_sigma / 2);
+            }
+    const Light out = run_volume(img, radius);
+
+    struct Layer {
+        const char* name;
+        const std::vector<float>&a, &b, &filtered, &truth;
+        int edge;
+        double sigma;
+    };
+    for (const Layer& l : {Layer{"direct", img.direct_a, img.direct_b, out.direct,
+                                 direct_truth, direct_edge, direct_sigma},
+                           Layer{"indirect", img.indirect_a, img.indirect_b, out.indirect,
+                                 indirect_truth, indirect_edge, indirect_sigma}}) {
+        std::vector<float> full(img.size());
+        for (size_t i = 0; i < full.size(); ++i)
+            full[i] = 0.5f * (l.a[i] + l.b[i]);
+        const double tolerance = 5 * 1.2 * l.sigma / std::sqrt(2.0 * radius + 1);
+        double worst = 0, best_blur = 1e30;
+        for (int y = radius; y < h - radius; ++y)
+            for (int x : {l.edge - 1, l.edge})
+                for (int c = 0; c < 3; ++c) {
+                    const size_t i = img.at(x, y, c);
+                    worst = std::max(worst, std::abs(double(l.filtered[i]) - l.truth[i]));
+                    best_blur =
+                        std::min(best_blur, std::abs(box_mean(full, w, x, y, c, radius) -
+                                                     l.truth[i]));
+                }
+        INFO(l.name << ": largest error next to the edge " << worst << ", tolerance "
+                    << tolerance << ", smallest box-blur error there " << best_blur);
+        CHECK(worst <= tolerance);
+        CHECK(best_blur > tolerance); // so the check above can fail
+    }
+}
+
+TEST_CASE("the volume filter refuses an image without half buffers naming the layer",
+          "[volume]")
+{
+    const VolumeImages img     = random_images(12, 10, 50);
+    const FilterPlugin& plugin = volume_plugin();
+    std::string error;
+    std::vector<double> params;
+    REQUIRE(plugin.resolve_params({}, params, error));
+    Light out;
+    LayerImages layers = layers_of(img, out);
+    layers.inputs.erase("direct_a");
+    CHECK_FALSE(plugin.run(img.width, img.height, layers, params, 1, error));
+    INFO(error);
+    CHECK(error.find("direct_a") != std::string::npos);
+}
+
+TEST_CASE("the volume filter gives the same result on one thread and on several",
+          "[volume]")
+{
+    // 75 rows are several bands per half and light (3 of 32 rows, or 10 of
+    // 8), the last one partial, so several run at once; radius 8 is the
+    // default.
+    const VolumeImages img = random_images(43, 75, 60);
+    const Light one_thread = run_volume(img, 8, 1, Variant::Default, 1);
+    for (int nthreads : {2, 3, 0}) {
+        INFO(nthreads << " threads");
+        const Light several = run_volume(img, 8, nthreads, Variant::Default, 1);
+        CHECK(several.direct == one_thread.direct);
+        CHECK(several.indirect == one_thread.indirect);
+    }
+}
+
+TEST_CASE("the per-pixel window choice blends the two windows' results", "[volume]")
+{
+    // select=1 keeps, per pixel, a convex blend of the windows n = 10 and
+    // 3n/5 = 6, each exactly what select=0 gives for that radius.
+    const VolumeImages img = random_images(40, 36, 70);
+    const Light small      = run_volume(img, 6);
+    const Light large      = run_volume(img, 10);
+    const Light chosen     = run_volume(img, 10, 2, Variant::Default, 1);
+    int from_small = 0, from_large = 0;
+    for (size_t i = 0; i < chosen.direct.size(); ++i)
+        for (const auto& [c, s, l] :
+             {std::tuple{chosen.direct[i], small.direct[i], large.direct[i]},
+              std::tuple{chosen.indirect[i], small.indirect[i], large.indirect[i]}}) {
+            const float slack = 1e-5f * std::max(std::abs(s), std::abs(l));
+            REQUIRE(c >= std::min(s, l) - slack);
+            REQUIRE(c <= std::max(s, l) + slack);
+            from_small += std::abs(c - s) <= slack && std::abs(c - l) > slack;
+            from_large += std::abs(c - l) <= slack && std::abs(c - s) > slack;
+        }
+    // The images are independent noise around a smooth truth (with one step)
+    // that the guides follow, where the larger window has the lower error:
+    // the error estimate must see that almost everywhere.
+    const int values = int(2 * chosen.direct.size());
+    CHECK(from_large > values * 9 / 10);
+    CHECK(from_small < values / 20);
+}
