@@ -17,9 +17,19 @@ using Strutil::fmt::format;
 
 namespace {
 
-const std::vector<std::string> kDenoiseModifiers = {"filter",   "color",      "direct",
-                                                    "indirect", "mask",       "gradient",
-                                                    "alpha",    "colorspace", "xyz"};
+// The layers a filter may read besides those above, renamed by a modifier of
+// the same name (filter_plugin.h's list).
+const std::vector<std::string> kOtherLayerModifiers = {
+    "direct_a",        "direct_b",          "indirect_a",   "indirect_b",
+    "direct_variance", "indirect_variance", "guide_direct", "guide_indirect",
+    "depth",           "optical_depth"};
+
+const std::vector<std::string> kDenoiseModifiers = [] {
+    std::vector<std::string> m = {"filter",   "color", "direct",     "indirect", "mask",
+                                  "gradient", "alpha", "colorspace", "xyz"};
+    m.insert(m.end(), kOtherLayerModifiers.begin(), kOtherLayerModifiers.end());
+    return m;
+}();
 
 const std::vector<std::string> kDataTypes = {"uint8", "int8", "uint16", "int16", "uint32",
                                              "int32", "half", "float",  "double"};
@@ -227,7 +237,9 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
     if (!params.color) return false;
     params.filter = modifier(inv, "filter", params.filter);
     std::string error;
-    const FilterPlugin* plugin = params.plugins->find(params.filter, error);
+    // Parameters given without filter= are the default filter's.
+    const std::string filter   = params.filter.empty() ? kDefaultFilter : params.filter;
+    const FilterPlugin* plugin = params.plugins->find(filter, error);
     if (!plugin) return s.fail(inv.token, "--denoise: " + error);
     std::vector<std::string> plugin_names;
     for (const gkd_param_desc& p : plugin->params())
@@ -244,7 +256,7 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
                 inv.token,
                 format("--denoise: unknown modifier '{}'{} (filter '{}' takes: {}; "
                        "--denoise takes: {})",
-                       name, did_you_mean(name, all), params.filter,
+                       name, did_you_mean(name, all), filter,
                        Strutil::join(plugin_names, ", "),
                        Strutil::join(kDenoiseModifiers, ", ")));
         params.filter_params[name] = value;
@@ -256,10 +268,12 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
     layers.mask           = modifier(inv, "mask", layers.mask);
     layers.gradient       = modifier(inv, "gradient", layers.gradient);
     layers.alpha          = modifier(inv, "alpha", layers.alpha);
-    params.colorspace     = modifier(inv, "colorspace");
-    params.xyz            = modifier(inv, "xyz");
-    params.warn           = [&s](const std::string& message) { s.warn(message); };
-    params.progress       = !s.options.quiet;
+    for (const std::string& name : kOtherLayerModifiers)
+        if (inv.command.modifiers.count(name)) layers.others[name] = modifier(inv, name);
+    params.colorspace = modifier(inv, "colorspace");
+    params.xyz        = modifier(inv, "xyz");
+    params.warn       = [&s](const std::string& message) { s.warn(message); };
+    params.progress   = !s.options.quiet;
     return true;
 }
 
@@ -592,9 +606,12 @@ Examples:
   gkdenoise shot_dn.exr reference.exr --rmslab:out=deltaE.exr
   gkdenoise deep.exr --flatten --ch R,G,B,A -d half -o flat.exr
 
---denoise modifiers: filter=NAME (default gradient; see --list-filters) and
+--denoise modifiers: filter=NAME (default volume, which needs gkrender's half
+  buffers and guides; on an input without them, gradient; see --list-filters) and
   that filter's parameters (see --help-filter NAME); layer names color=
-  (default: unprefixed R,G,B) direct= indirect= mask= gradient= alpha=;
+  (default: unprefixed R,G,B) direct= indirect= mask= gradient= alpha=, and
+  for the volume filter direct_a= direct_b= indirect_a= indirect_b=
+  direct_variance= indirect_variance= guide_direct= guide_indirect=;
   colorspace= (default: the file's oiio:ColorSpace, else scene_linear);
   xyz= (only if the config lacks the cie_xyz_d65_interchange role).
 )";

@@ -68,6 +68,13 @@ std::vector<std::string> layer_suffixes(const std::string& plugin_layer)
     return {"R", "G", "B"};
 }
 
+/// Whether any channel of `spec` belongs to `layer`.
+bool has_layer(const ImageSpec& spec, const std::string& layer)
+{
+    return std::any_of(spec.channelnames.begin(), spec.channelnames.end(),
+                       [&](const std::string& c) { return layer_of(c) == layer; });
+}
+
 /// Where each plugin layer, the colour and alpha are in the (flat) input.
 struct LayerChannels {
     std::vector<int> color;
@@ -99,21 +106,31 @@ std::vector<std::pair<std::string, bool>> needed_layers(const FilterSetup& setup
 bool locate_layers(const ImageSpec& spec, const DenoiseParams& params,
                    const FilterSetup& setup, LayerChannels& out, std::string& error)
 {
-    std::vector<std::string> problems;
+    std::vector<std::string> problems, absent, modifiers;
     std::string problem;
     if (!find_layer(spec, params.layers.color, {"R", "G", "B"}, "color", out.color,
                     problem))
         problems.push_back(problem);
     for (const auto& [name, required] : needed_layers(setup)) {
         const std::string file_layer = params.layers.file_layer(name);
+        const std::string modifier   = name == "indirect_lab" ? "indirect" : name;
         std::vector<int> channels;
-        const std::string modifier = name == "indirect_lab" ? "indirect" : name;
         if (find_layer(spec, file_layer, layer_suffixes(name), modifier, channels,
                        problem))
             out.layers[name] = channels;
-        else if (required)
-            problems.push_back(problem);
+        else if (required && has_layer(spec, file_layer))
+            problems.push_back(problem); // there, but with the wrong channels
+        else if (required) {
+            absent.push_back("'" + (file_layer.empty() ? "(unprefixed)" : file_layer) +
+                             "'");
+            modifiers.push_back("--denoise:" + modifier + "=NAME");
+        }
     }
+    if (!absent.empty())
+        problems.insert(problems.begin(),
+                        format("has no layer {} (layers: {}); pass {}",
+                               Strutil::join(absent, ", "), layers_present(spec),
+                               Strutil::join(modifiers, ", ")));
     // Alpha is passed through untouched; a renamed alpha must at least exist.
     if (params.layers.alpha != "A" && spec.channelindex(params.layers.alpha) < 0)
         problems.push_back(
@@ -131,15 +148,48 @@ int radius_of(const FilterPlugin& plugin, const std::vector<double>& values)
     return -1;
 }
 
-bool setup_filters(const DenoiseParams& params, FilterSetup& setup, std::string& error)
+/// The filter to run: the one asked for, else the default, unless the input
+/// lacks a layer the default needs and no parameters were given for it.
+std::string filter_name(const ImageSpec& spec, const DenoiseParams& params,
+                        const std::string& label)
 {
-    setup.chosen = params.plugins->find(params.filter, error);
+    if (!params.filter.empty()) return params.filter;
+    std::string error;
+    const FilterPlugin* preferred = params.plugins->find(kDefaultFilter, error);
+    const FilterPlugin* fallback  = params.plugins->find(kFallbackFilter, error);
+    if (!preferred || !fallback) return kDefaultFilter;
+    for (const auto& [name, value] : params.filter_params)
+        if (std::none_of(fallback->params().begin(), fallback->params().end(),
+                         [&](const gkd_param_desc& p) { return name == p.name; }))
+            return kDefaultFilter; // meant for the default: its errors say what is
+                                   // missing
+    std::vector<std::string> missing;
+    for (const gkd_layer_desc& l : preferred->inputs()) {
+        std::vector<int> channels;
+        if (!(l.flags & GKD_LAYER_OPTIONAL) &&
+            !find_layer(spec, params.layers.file_layer(l.name), layer_suffixes(l.name),
+                        l.name, channels, error))
+            missing.push_back(params.layers.file_layer(l.name));
+    }
+    if (missing.empty()) return kDefaultFilter;
+    if (params.warn)
+        params.warn(format("{} has no layer {} (written by gkrender); denoising with "
+                           "filter={} instead of the default {}",
+                           label, Strutil::join(missing, ", "), kFallbackFilter,
+                           kDefaultFilter));
+    return kFallbackFilter;
+}
+
+bool setup_filters(const DenoiseParams& params, const std::string& filter,
+                   FilterSetup& setup, std::string& error)
+{
+    setup.chosen = params.plugins->find(filter, error);
     if (!setup.chosen ||
         !setup.chosen->resolve_params(params.filter_params, setup.chosen_values, error))
         return false;
     setup.radius = radius_of(*setup.chosen, setup.chosen_values);
     // filter=bilateral, or a filter that covers every pixel itself: one run.
-    if (!setup.chosen->medium_only() || params.filter == "bilateral") return true;
+    if (!setup.chosen->medium_only() || filter == "bilateral") return true;
     // Outside the medium the paper uses the bilateral with its own defaults
     // (sigma_d 2, sigma_l 20) and the same window as the chosen filter.
     ParamStrings fallback;
@@ -404,7 +454,8 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
     std::string error, space, xyz_space;
     FilterSetup filters;
     LayerChannels channels;
-    if (!setup_filters(params, filters, error)) return fail_plain(error);
+    if (!setup_filters(params, filter_name(spec, params, label), filters, error))
+        return fail_plain(error);
     if (!locate_layers(spec, params, filters, channels, error)) return fail(error);
     if (!check_window(filters, roi, error) ||
         !params.color->image_colorspace(params.colorspace,

@@ -36,7 +36,9 @@ struct DenoiseLayers {
 struct DenoiseParams {
     const PluginRegistry* plugins = nullptr; // required
     const ColorContext* color     = nullptr; // required
-    std::string filter            = "gradient";
+    /// "" is the default: kDefaultFilter, or kFallbackFilter (with a warning)
+    /// for an input that lacks the default's layers and no parameters given.
+    std::string filter;
     ParamStrings filter_params; // validated by the plugin host
     DenoiseLayers layers;
     std::string colorspace; // "" = the file's oiio:ColorSpace, else scene_linear
@@ -44,6 +46,11 @@ struct DenoiseParams {
     std::function<void(const std::string&)> warn; // warnings (e.g. NaN repair)
     bool progress = false;                        // progress bar on a terminal
 };
+
+/// --denoise's default filter, and the one it falls back to for inputs
+/// without half buffers and guides (renders not from gkrender).
+constexpr const char* kDefaultFilter  = "volume";
+constexpr const char* kFallbackFilter = "gradient";
 
 /// The suffix of the output layer that holds the filtered indirect light.
 constexpr const char* kDenoisedSuffix = "_denoised";

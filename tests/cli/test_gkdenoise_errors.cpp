@@ -87,7 +87,9 @@ TEST_CASE("a misspelled command or modifier names the closest spelling", "[error
 {
     std::string in = render_file("typo.exr"), out = test::scratch("typo_out.exr");
     check_refused(in + " --denoize -o " + out, out, "did you mean '--denoise'");
-    check_refused(in + " --denoise:sigma_dd=2 -o " + out, out, "did you mean 'sigma_d'");
+    check_refused(in + " --denoise:filter=gradient:sigma_dd=2 -o " + out, out,
+                  "did you mean 'sigma_d'");
+    check_refused(in + " --denoise:radiuss=2 -o " + out, out, "did you mean 'radius'");
     check_refused(in + " --denoise:filter=gradiant -o " + out, out, "gradient");
     check_refused(in + " --add:foo=1 -o " + out, out, "--add has no modifier 'foo'");
 }

@@ -1,6 +1,7 @@
 # A small version of scripts/reproduce-paper (docs/results.md): 64x64 Cloud and
 # Smoke, 16 spp against a 256 spp reference, the four filters with the paper's
-# section 3 parameters. bash + awk + the two binaries; no Python, no network.
+# section 3 parameters, and the volume denoiser. bash + awk + the two binaries;
+# no Python, no network.
 set(_paper_work ${CMAKE_CURRENT_BINARY_DIR}/paper_check)
 set(_paper_sh ${CMAKE_CURRENT_SOURCE_DIR}/paper_check.sh)
 
@@ -12,6 +13,10 @@ add_test(NAME paper.filters_lower_rms COMMAND bash ${_paper_sh} lower ${_paper_w
 set_tests_properties(paper.filters_lower_rms PROPERTIES FIXTURES_REQUIRED paper_images)
 
 foreach(scene cloud smoke)
+    # Our volume denoiser (issue 11) against the paper's four filters.
+    add_test(NAME paper.volume_beats_every_filter.${scene}
+             COMMAND bash ${_paper_sh} best ${_paper_work} ${scene})
+    set_tests_properties(paper.volume_beats_every_filter.${scene} PROPERTIES FIXTURES_REQUIRED paper_images)
     add_test(NAME paper.gradient_beats_bilateral.${scene}
              COMMAND bash ${_paper_sh} beats ${_paper_work} ${scene})
     set_tests_properties(paper.gradient_beats_bilateral.${scene} PROPERTIES FIXTURES_REQUIRED paper_images)

@@ -10,12 +10,14 @@
 #       asserts that each filter lowers the RMS of the path-traced input.
 #   paper_check.sh beats WORKDIR SCENE
 #       asserts that gradient (the paper's filter) beats bilateral on SCENE.
+#   paper_check.sh best WORKDIR SCENE
+#       asserts that volume (our denoiser) beats every other filter on SCENE.
 #
 # Needs only bash, awk and the two binaries (no Python, no network).
 # Sizes can be changed with PAPER_CHECK_RES, _SPP, _REF_SPP, _THREADS.
 set -euo pipefail
 mode=$1; shift
-filters="bilateral extbilateral trilateral gradient"
+filters="bilateral extbilateral trilateral gradient volume"
 
 case $mode in
 render)
@@ -32,6 +34,9 @@ render)
     [trilateral]="sigma_s=2:sigma_s2=2.236:sigma_i=40:sigma_j=50"
     [gradient]="sigma_d=2:sigma_l=10:sigma_g=3"
   )
+  modifiers() {  # the paper's filters at 13x13; volume takes no parameters
+    if [[ $1 == volume ]]; then echo "filter=volume"; else echo "filter=$1:radius=6:${params[$1]}"; fi
+  }
   rms() {  # rms A B -> the number gkdenoise prints
     local v
     v=$("$gkdenoise" -q "$1" "$2" --rmslab | awk -F': ' '/RMS Lab error/ {print $NF}')
@@ -47,7 +52,7 @@ render)
     echo "$scene PT $(rms "$pt" "$ref")" >> "$table"
     for f in $filters; do
       out=$work/${scene}_$f.exr
-      "$gkdenoise" -q --threads "$threads" "$pt" --denoise:filter=$f:radius=6:${params[$f]} -o "$out"
+      "$gkdenoise" -q --threads "$threads" "$pt" --denoise:$(modifiers "$f") -o "$out"
       echo "$scene $f $(rms "$out" "$ref")" >> "$table"
     done
   done
@@ -82,5 +87,22 @@ beats)
       exit !ok
     }' "$work/rms.txt"
   ;;
-*) echo "usage: $0 render|lower|beats ..." >&2; exit 2 ;;
+best)
+  work=$1; scene=$2
+  awk -v sc="$scene" -v filters="$filters" '
+    $1 == sc { v[$2] = $3 }
+    END {
+      if (!("volume" in v)) { print "missing volume row for " sc; exit 2 }
+      n = split(filters, f, " "); bad = 0
+      for (i = 1; i <= n; i++) {
+        if (f[i] == "volume") continue
+        if (!(f[i] in v)) { print "missing " f[i] " row for " sc; bad = 1; continue }
+        ok = v["volume"] + 0 < v[f[i]] + 0
+        printf "%s: %s volume %s %s %s %s\n", (ok ? "ok" : "FAIL"), sc, v["volume"], (ok ? "<" : ">="), f[i], v[f[i]]
+        if (!ok) bad = 1
+      }
+      exit bad
+    }' "$work/rms.txt"
+  ;;
+*) echo "usage: $0 render|lower|beats|best ..." >&2; exit 2 ;;
 esac
