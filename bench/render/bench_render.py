@@ -40,7 +40,7 @@ def gk_time(args, scene, tag, seed, out_dir):
     path = os.path.join(out_dir, f"bench_{tag}.json")
     ms.write_scene_json(scene, path)
     exr = os.path.join(out_dir, f"bench_{tag}.exr")
-    secs, pps = ms.run_gkrender(args.gkrender, path, exr, ["--threads", str(args.threads)])
+    secs, pps = ms.run_gkrender(args.gkrender, path, exr, ["--threads", str(args.threads), "--no-guides"])
     return secs, pps, exr
 
 

@@ -36,6 +36,7 @@ struct AovLayer {
     std::vector<const char*> channels;
     bool colour; // radiance, half under --half; data layers stay float
     bool deep;   // also written (per deep sample) to the deep file
+    bool guide;  // a noise-free guide (render/guides.h), which a render may skip
     const char* summary;
 };
 

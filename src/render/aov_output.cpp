@@ -51,8 +51,12 @@ bool write_flat_exr(const Film& film, const std::string& path, const OutputMetad
 {
     ImageSpec spec(film.width, film.height, 0, TypeFloat);
     spec.channelnames.clear();
+    std::vector<const AovLayer*> layers;
     for (const AovLayer& layer : aov_layers())
-        for (int c = 0; c < int(layer.channels.size()); ++c) {
+        if (options.guides || !layer.guide) layers.push_back(&layer);
+    for (const AovLayer* layer_ptr : layers)
+        for (int c = 0; c < int(layer_ptr->channels.size()); ++c) {
+            const AovLayer& layer = *layer_ptr;
             spec.channelnames.push_back(aov_channel_name(layer.id, c));
             spec.channelformats.push_back(
                 layer.colour && options.half_colour ? TypeHalf : TypeFloat);
@@ -67,8 +71,8 @@ bool write_flat_exr(const Film& film, const std::string& path, const OutputMetad
     std::vector<float> pixels(npixels * spec.nchannels);
     for (size_t p = 0; p < npixels; ++p) {
         float* dst = &pixels[p * spec.nchannels];
-        for (const AovLayer& layer : aov_layers())
-            dst = std::copy_n(film.at(layer.id, p), layer.channels.size(), dst);
+        for (const AovLayer* layer : layers)
+            dst = std::copy_n(film.at(layer->id, p), layer->channels.size(), dst);
     }
     return write_image_atomically(path, spec, pixels.data(), error);
 }

@@ -20,6 +20,7 @@ struct OutputMetadata {
 struct FlatOutputOptions {
     bool half_colour        = false; // colour layers as half; data layers stay float
     std::string compression = "zip";
+    bool guides             = true; // false: the film has none (RenderOptions::guides)
 };
 
 /// Each writer goes to a temporary sibling and renames it into place; on

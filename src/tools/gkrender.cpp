@@ -49,6 +49,8 @@ Output
   --deep FILE.exr      also a deep scanline EXR binning light by depth
   --deep-bins N        depth bins per pixel for --deep (default 16)
   --half               colour layers as half float (data layers stay float)
+  --no-guides          skip the noise-free guide layers (about 2 s of a 400x400
+                       render); gkdenoise's default filter needs them
   --compression NAME   EXR compression (default zip)
   --preview FILE.png   sRGB preview of the beauty
   --write-vdb FILE     write the scene's density grid as OpenVDB and exit
@@ -68,18 +70,20 @@ struct Options {
                 compression = "zip";
     int width = 0, height = 0, spp = 0, max_depth = 0, threads = 0, deep_bins = 16;
     long long seed   = -1;
-    bool transparent = false, quiet = false, half = false;
+    bool transparent = false, quiet = false, half = false, guides = true;
 };
 
 /// The flat file's layers, from the one AOV list.
 void print_layers()
 {
-    std::printf("\nLayers of the flat EXR\n");
+    std::printf("\nLayers of the flat EXR (--no-guides leaves out the guides)\n");
     for (const AovLayer& layer : aov_layers()) {
-        std::string channels;
-        for (int c = 0; c < int(layer.channels.size()); ++c)
-            channels += (c ? "," : "") + aov_channel_name(layer.id, c);
-        std::printf("  %-34s %s\n", channels.c_str(), layer.summary);
+        std::string channels = Strutil::join(layer.channels, ",");
+        if (*layer.name)
+            channels = std::string(layer.name) + "." +
+                       (layer.channels.size() > 1 ? "{" + channels + "}" : channels);
+        std::printf("  %-26s %s%s\n", channels.c_str(), layer.summary,
+                    layer.guide ? " (guide)" : "");
     }
 }
 
@@ -140,6 +144,7 @@ Options parse_command_line(int argc, char** argv)
         {"--compression", {true, [&](const std::string& v) { o.compression = v; }}},
         {"--transparent", {false, [&](const std::string&) { o.transparent = true; }}},
         {"--half", {false, [&](const std::string&) { o.half = true; }}},
+        {"--no-guides", {false, [&](const std::string&) { o.guides = false; }}},
         {"-q", {false, [&](const std::string&) { o.quiet = true; }}},
         {"--help",
          {false,
@@ -223,6 +228,7 @@ int main(int argc, char** argv)
         ro.progress  = !o.quiet;
         ro.deep      = !o.deep_output.empty();
         ro.deep_bins = o.deep_bins;
+        ro.guides    = o.guides;
         auto start   = std::chrono::steady_clock::now();
         Film film    = render(scene, ro);
         double secs =
@@ -232,7 +238,8 @@ int main(int argc, char** argv)
         OutputMetadata meta{desc.name, desc.render.spp, desc.render.seed, secs,
                             desc.render.transparent};
         std::string error;
-        if (!write_flat_exr(film, o.output, meta, {o.half, o.compression}, error))
+        if (!write_flat_exr(film, o.output, meta, {o.half, o.compression, o.guides},
+                            error))
             fail(error);
         if (ro.deep && !write_deep_exr(film, o.deep_output, meta, error)) fail(error);
         if (!o.preview.empty() && !write_preview_png(film, o.preview, error)) fail(error);

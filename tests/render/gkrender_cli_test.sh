@@ -36,5 +36,17 @@ if command -v oiiotool >/dev/null; then
 else
     echo "FAIL: oiiotool not found (install openimageio-tools)"; failures=$((failures + 1))
 fi
+# The guides are written by default, and --no-guides leaves exactly them out.
+"$gkrender" --scene cloud --res 8x8 --spp 2 -q --no-guides -o "$work/noguides.exr" \
+    || { echo "FAIL: render --no-guides"; exit 1; }
+if command -v oiiotool >/dev/null; then
+    with=$(oiiotool --info -v "$work/flat.exr" | grep 'channel list')
+    without=$(oiiotool --info -v "$work/noguides.exr" | grep 'channel list')
+    for layer in guide_direct guide_indirect optical_depth; do
+        grep -q "$layer\." <<<"$with" || { echo "FAIL: no $layer in a default render"; failures=$((failures + 1)); }
+        grep -q "$layer\." <<<"$without" && { echo "FAIL: $layer written with --no-guides"; failures=$((failures + 1)); }
+    done
+    grep -q "direct_a\.R" <<<"$without" || { echo "FAIL: --no-guides dropped the half buffers"; failures=$((failures + 1)); }
+fi
 [ $failures -eq 0 ] && echo "gkrender command line: all checks passed"
 exit $failures
