@@ -78,6 +78,14 @@ struct Upstream {
             v += weight[k] * (corner[k] >= 0 ? field[size_t(corner[k])] : boundary);
         return v;
     }
+    /// The same for a field of RGB per cell, zero outside the grid.
+    RGB sample_rgb(const std::vector<RGB>& field) const
+    {
+        RGB v(0);
+        for (int k = 0; k < 4; ++k)
+            if (corner[k] >= 0) v += field[size_t(corner[k])] * weight[k];
+        return v;
+    }
 };
 
 /// Visits every cell so that its upstream slice (against the travel direction
@@ -196,40 +204,62 @@ std::vector<float> light_transmittance(const CoarseGrid& g,
     return t;
 }
 
-/// The fluence of the light emitted by `emission` (isotropic radiance per unit
-/// length, one channel), transported by discrete-ordinates sweeps along 14
-/// directions (the 6 axes and the 8 cube diagonals), each standing for an
-/// equal share of the sphere. Radiance along each ordinate is integrated
-/// exactly over a cell of constant extinction. Measured on Cloud and Smoke
-/// (160^2 against 4096 spp): the diagonals cut the ray effects of the axes
-/// alone, and the denoiser's indirect error fell 6-9 %.
-std::vector<float> sweep_fluence(const CoarseGrid& g, const std::vector<float>& sigma,
-                                 const std::vector<float>& emission)
+/// The discrete ordinates: the 6 axes and the 8 cube diagonals, each standing
+/// for an equal share of the sphere. Measured on Cloud and Smoke (160^2
+/// against 4096 spp): the diagonals cut the ray effects of the axes alone,
+/// and the denoiser's indirect error fell 6-9 %.
+const std::vector<Vec3>& ordinates()
 {
-    std::vector<float> fluence(g.count(), 0.0f), radiance(g.count());
-    static const std::vector<Vec3> ordinates = [] {
-        std::vector<Vec3> w;
+    static const std::vector<Vec3> w = [] {
+        std::vector<Vec3> v;
         for (int d = 0; d < 6; ++d) {
-            Vec3 v(0);
-            v[d / 2] = (d & 1) ? -1.0f : 1.0f;
-            w.push_back(v);
+            Vec3 axis(0);
+            axis[d / 2] = (d & 1) ? -1.0f : 1.0f;
+            v.push_back(axis);
         }
         for (int c = 0; c < 8; ++c)
-            w.push_back(
+            v.push_back(
                 Vec3((c & 1) ? -1.f : 1.f, (c & 2) ? -1.f : 1.f, (c & 4) ? -1.f : 1.f) /
                 std::sqrt(3.0f));
-        return w;
+        return v;
     }();
-    const float solid_angle = 4 * kPi / float(ordinates.size());
-    for (const Vec3& w : ordinates) {
+    return w;
+}
+
+/// Over one cell step of length `distance` at constant extinction: the
+/// radiance's transmittance, and the gain of the light emitted along it.
+struct CellStep {
+    std::vector<float> transmittance, gain;
+
+    CellStep(const std::vector<float>& sigma, float distance)
+        : transmittance(sigma.size()), gain(sigma.size())
+    {
+        for (size_t i = 0; i < sigma.size(); ++i) {
+            const float tau  = sigma[i] * distance;
+            transmittance[i] = std::exp(-tau);
+            gain[i]          = tau > 1e-4f ? (1 - transmittance[i]) / sigma[i] : distance;
+        }
+    }
+};
+
+/// The fluence of the light emitted by `emission` (isotropic radiance per unit
+/// length, RGB), transported by discrete-ordinates sweeps along ordinates().
+/// Radiance along each ordinate is integrated exactly over a cell of constant
+/// extinction. The axes step one cell, the diagonals sqrt(3) cells.
+std::vector<RGB> sweep_fluence(const CoarseGrid& g, const CellStep steps[2],
+                               const std::vector<RGB>& emission)
+{
+    std::vector<RGB> fluence(g.count(), RGB(0)), radiance(g.count());
+    const float solid_angle = 4 * kPi / float(ordinates().size());
+    for (const Vec3& w : ordinates()) {
+        const bool diagonal  = w.x != 0 && w.y != 0;
+        const CellStep& step = steps[diagonal ? 1 : 0];
         sweep(g, w, [&](size_t cell, const Upstream& up) {
-            const float tau   = sigma[cell] * up.distance;
-            const float trans = std::exp(-tau);
-            const float gain  = tau > 1e-4f ? (1 - trans) / sigma[cell] : up.distance;
-            radiance[cell]    = up.sample(radiance, 0.0f) * trans + emission[cell] * gain;
+            radiance[cell] = up.sample_rgb(radiance) * step.transmittance[cell] +
+                             emission[cell] * step.gain[cell];
         });
         for (size_t i = 0; i < g.count(); ++i)
-            fluence[i] += solid_angle * radiance[i];
+            fluence[i] += radiance[i] * solid_angle;
     }
     return fluence;
 }
@@ -238,35 +268,38 @@ std::vector<float> sweep_fluence(const CoarseGrid& g, const std::vector<float>& 
 /// `orders` sweeps of isotropic scattering, then the geometric series of the
 /// last two orders' ratio as the tail (the diffusion regime, where each order
 /// is a near-constant fraction of the one before).
-std::vector<float> multiple_scattering_fluence(const CoarseGrid& g,
-                                               const std::vector<float>& sigma,
-                                               const std::vector<float>& uncollided,
-                                               const RGB& albedo, int orders)
+std::vector<RGB> multiple_scattering_fluence(const CoarseGrid& g,
+                                             const std::vector<float>& sigma,
+                                             const std::vector<RGB>& uncollided,
+                                             const RGB& albedo, int orders)
 {
-    const size_t n = g.count();
-    std::vector<float> total(3 * n, 0.0f);
-    for (int c = 0; c < 3; ++c) {
-        std::vector<float> emission(n), fluence(n), previous;
-        for (size_t i = 0; i < n; ++i)
-            emission[i] = albedo[c] * sigma[i] * uncollided[3 * i + c] / (4 * kPi);
-        double last_sum = 0, before_sum = 0;
-        for (int k = 1; k <= orders; ++k) {
-            fluence    = sweep_fluence(g, sigma, emission);
-            double sum = 0;
-            for (size_t i = 0; i < n; ++i) {
-                total[3 * i + c] += fluence[i];
-                sum += fluence[i];
-                emission[i] = albedo[c] * sigma[i] * fluence[i] / (4 * kPi);
-            }
-            before_sum = last_sum;
-            last_sum   = sum;
+    const size_t n          = g.count();
+    const CellStep steps[2] = {CellStep(sigma, g.cell),
+                               CellStep(sigma, g.cell * std::sqrt(3.0f))};
+    std::vector<RGB> total(n, RGB(0)), emission(n), fluence;
+    for (size_t i = 0; i < n; ++i)
+        emission[i] = albedo * uncollided[i] * (sigma[i] / (4 * kPi));
+    RGB last_sum(0), before_sum(0);
+    for (int k = 1; k <= orders; ++k) {
+        fluence = sweep_fluence(g, steps, emission);
+        RGB sum(0);
+        for (size_t i = 0; i < n; ++i) {
+            total[i] += fluence[i];
+            sum += fluence[i];
+            emission[i] = albedo * fluence[i] * (sigma[i] / (4 * kPi));
         }
-        const double ratio =
-            before_sum > 0 ? std::clamp(last_sum / before_sum, 0.0, 0.95) : 0.0;
-        const float tail = float(ratio / (1 - ratio));
-        for (size_t i = 0; i < n; ++i)
-            total[3 * i + c] += tail * fluence[i];
+        before_sum = last_sum;
+        last_sum   = sum;
     }
+    RGB tail;
+    for (int c = 0; c < 3; ++c) {
+        const double ratio =
+            before_sum[c] > 0 ? std::clamp(double(last_sum[c]) / before_sum[c], 0.0, 0.95)
+                              : 0.0;
+        tail[c] = float(ratio / (1 - ratio));
+    }
+    for (size_t i = 0; i < n; ++i)
+        total[i] += fluence[i] * tail;
     return total;
 }
 
@@ -288,15 +321,14 @@ GuideField guide_field(const MediumT& medium, const Lights& lights,
     f.lights                       = guide_lights(lights);
     const size_t n                 = f.grid.count();
     const std::vector<float> sigma = extinction_grid(medium, f.grid);
-    std::vector<float> uncollided(3 * n, 0.0f);
+    std::vector<RGB> uncollided(n, RGB(0));
     std::vector<std::vector<float>> transmittance;
     for (const GuideLight& l : f.lights) {
         transmittance.push_back(light_transmittance(f.grid, sigma, l.direction));
         for (size_t i = 0; i < n; ++i)
-            for (int c = 0; c < 3; ++c)
-                uncollided[3 * i + c] += l.irradiance[c] * transmittance.back()[i];
+            uncollided[i] += l.irradiance * transmittance.back()[i];
     }
-    const std::vector<float> scattered = multiple_scattering_fluence(
+    const std::vector<RGB> scattered = multiple_scattering_fluence(
         f.grid, sigma, uncollided, medium.albedo(), settings.scattering_orders);
     const int stride = f.stride();
     f.values.resize(n * size_t(stride));
@@ -305,7 +337,7 @@ GuideField guide_field(const MediumT& medium, const Lights& lights,
         for (size_t l = 0; l < f.lights.size(); ++l)
             v[l] = transmittance[l][i];
         for (int c = 0; c < 3; ++c)
-            v[f.lights.size() + c] = scattered[3 * i + c];
+            v[f.lights.size() + c] = scattered[i][c];
     }
     return f;
 }
