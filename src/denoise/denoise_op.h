@@ -10,20 +10,21 @@
 
 #include <OpenImageIO/imagebuf.h>
 
+#include "common/aov_layers.h"
 #include "denoise/color.h"
 #include "denoise/pixel_repair.h"
 #include "denoise/plugin_host.h"
 
 namespace gk {
 
-/// Layer names to read; the defaults are gkrender's. "" is the unprefixed
-/// beauty layer (R,G,B).
+/// Layer names to read; the defaults are gkrender's, from its layer list.
+/// "" is the unprefixed beauty layer (R,G,B).
 struct DenoiseLayers {
-    std::string color    = "";
-    std::string direct   = "direct";
-    std::string indirect = "indirect";
-    std::string mask     = "mask";
-    std::string gradient = "gradient";
+    std::string color    = aov_name(Aov::beauty);
+    std::string direct   = aov_name(Aov::direct);
+    std::string indirect = aov_name(Aov::indirect);
+    std::string mask     = aov_name(Aov::mask);
+    std::string gradient = aov_name(Aov::gradient);
     std::string alpha    = "A"; // a channel name; only checked when renamed
     /// Every other layer a filter reads (half buffers, variances, guides), by
     /// the plugin's name for it; unset ones are gkrender's names.
