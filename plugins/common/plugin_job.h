@@ -97,15 +97,24 @@ describe_plugin(const char* name, const char* summary, const char* help,
 }
 
 /// The pixels of input `index` (descriptor order); null for an absent optional one.
+/// Layer arrays are walked by their elements' struct_size (filter_plugin.h),
+/// so a host with a larger gkd_layer still works.
+inline const gkd_layer& layer_at(const gkd_layer* layers, int index)
+{
+    const size_t stride = layers[0].struct_size;
+    return *reinterpret_cast<const gkd_layer*>(reinterpret_cast<const char*>(layers) +
+                                               size_t(index) * stride);
+}
+
 inline const float* input_pixels(const gkd_filter_job* job, int index)
 {
-    return job->inputs[index].pixels;
+    return layer_at(job->inputs, index).pixels;
 }
 
 /// The pixels of output `index` (descriptor order).
 inline float* output_pixels(const gkd_filter_job* job, int index)
 {
-    return job->outputs[index].pixels;
+    return layer_at(job->outputs, index).pixels;
 }
 
 /// Reports progress; true when the host asks the plugin to stop.

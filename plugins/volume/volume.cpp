@@ -73,25 +73,25 @@ class Progress {
 public:
     Progress(const gkd_filter_job* job, int total) : job_(job), total_(total) {}
     /// One unit done; false once the host has asked to stop.
-    bool advance()
+    void advance()
     {
-        const int done = ++done_;
         std::lock_guard<std::mutex> lock(mutex_);
-        if (!stop_ && cancelled(job_, double(done) / total_)) stop_ = true;
-        return !stop_;
+        ++done_; // under the lock, so that the fractions reported only grow
+        if (!stop_ && cancelled(job_, double(done_) / total_)) stop_ = true;
     }
     bool stopped() const { return stop_; }
 
 private:
     const gkd_filter_job* job_;
     int total_;
-    std::atomic<int> done_{0};
+    int done_ = 0;
     std::mutex mutex_;
-    bool stop_ = false;
+    std::atomic<bool> stop_{false}; // read by every worker without the lock
 };
 
 // Taller bands share more of the patch's distance rows (2 x 3 above and
-// below each band); 32 rows keep a band's sums near the L2 cache at 2K.
+// below each band); a band's sums are 32 rows x 27 x the width in floats
+// (1.4 MB at 400 pixels wide).
 constexpr int kBandRows = 32;
 // The error estimate of one pixel is noise with a little bias in it: it is
 // averaged over 25x25 pixels before the choice, and the choice over 13x13.

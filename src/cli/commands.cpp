@@ -237,13 +237,23 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
     if (!params.color) return false;
     params.filter = modifier(inv, "filter", params.filter);
     std::string error;
-    // Parameters given without filter= are the default filter's.
-    const std::string filter   = params.filter.empty() ? kDefaultFilter : params.filter;
-    const FilterPlugin* plugin = params.plugins->find(filter, error);
-    if (!plugin) return s.fail(inv.token, "--denoise: " + error);
+    // Without filter=, a parameter may be the default filter's or the
+    // fallback's (scripts written when gradient was the default); --denoise
+    // then picks the filter (denoise_op.cpp, filter_name).
+    const bool chosen = !params.filter.empty();
+    const std::string filter =
+        chosen ? params.filter : std::string(kDefaultFilter) + "' or '" + kFallbackFilter;
     std::vector<std::string> plugin_names;
-    for (const gkd_param_desc& p : plugin->params())
-        plugin_names.emplace_back(p.name);
+    for (const std::string& name :
+         chosen ? std::vector<std::string>{params.filter}
+                : std::vector<std::string>{kDefaultFilter, kFallbackFilter}) {
+        const FilterPlugin* plugin = params.plugins->find(name, error);
+        if (!plugin) return s.fail(inv.token, "--denoise: " + error);
+        for (const gkd_param_desc& p : plugin->params())
+            if (std::find(plugin_names.begin(), plugin_names.end(), p.name) ==
+                plugin_names.end())
+                plugin_names.emplace_back(p.name);
+    }
     std::vector<std::string> all = kDenoiseModifiers;
     all.insert(all.end(), plugin_names.begin(), plugin_names.end());
     for (const auto& [name, value] : inv.command.modifiers) {

@@ -148,8 +148,38 @@ int radius_of(const FilterPlugin& plugin, const std::vector<double>& values)
     return -1;
 }
 
-/// The filter to run: the one asked for, else the default, unless the input
-/// lacks a layer the default needs and no parameters were given for it.
+bool declares(const FilterPlugin& plugin, const std::string& param)
+{
+    return std::any_of(plugin.params().begin(), plugin.params().end(),
+                       [&](const gkd_param_desc& p) { return param == p.name; });
+}
+
+/// Why the default filter cannot denoise this input well, or "" if it can:
+/// layers it needs are missing, or there are too few samples for two halves.
+std::string default_filter_unusable(const ImageSpec& spec, const DenoiseParams& params,
+                                    const FilterPlugin& preferred)
+{
+    std::vector<std::string> missing;
+    std::string error;
+    for (const gkd_layer_desc& l : preferred.inputs()) {
+        std::vector<int> channels;
+        if (!(l.flags & GKD_LAYER_OPTIONAL) &&
+            !find_layer(spec, params.layers.file_layer(l.name), layer_suffixes(l.name),
+                        l.name, channels, error))
+            missing.push_back(params.layers.file_layer(l.name));
+    }
+    if (!missing.empty())
+        return format("has no layer {} (written by gkrender)",
+                      Strutil::join(missing, ", "));
+    // One sample per pixel leaves one half empty and no variance to weigh by.
+    const int spp = spec.get_int_attribute("gkrender:spp", 0);
+    if (spp == 1) return "was rendered with 1 sample per pixel (gkrender:spp)";
+    return "";
+}
+
+/// The filter to run: the one asked for; else the default, unless the input
+/// does not suit it or parameters only the fallback declares were given, in
+/// which case the fallback, with a warning that says why.
 std::string filter_name(const ImageSpec& spec, const DenoiseParams& params,
                         const std::string& label)
 {
@@ -158,25 +188,27 @@ std::string filter_name(const ImageSpec& spec, const DenoiseParams& params,
     const FilterPlugin* preferred = params.plugins->find(kDefaultFilter, error);
     const FilterPlugin* fallback  = params.plugins->find(kFallbackFilter, error);
     if (!preferred || !fallback) return kDefaultFilter;
-    for (const auto& [name, value] : params.filter_params)
-        if (std::none_of(fallback->params().begin(), fallback->params().end(),
-                         [&](const gkd_param_desc& p) { return name == p.name; }))
-            return kDefaultFilter; // meant for the default: its errors say what is
-                                   // missing
-    std::vector<std::string> missing;
-    for (const gkd_layer_desc& l : preferred->inputs()) {
-        std::vector<int> channels;
-        if (!(l.flags & GKD_LAYER_OPTIONAL) &&
-            !find_layer(spec, params.layers.file_layer(l.name), layer_suffixes(l.name),
-                        l.name, channels, error))
-            missing.push_back(params.layers.file_layer(l.name));
+    bool default_only = false, fallback_only = false;
+    std::string fallback_param;
+    for (const auto& [name, value] : params.filter_params) {
+        default_only |= declares(*preferred, name) && !declares(*fallback, name);
+        if (!declares(*preferred, name) && declares(*fallback, name)) {
+            fallback_only  = true;
+            fallback_param = name;
+        }
     }
-    if (missing.empty()) return kDefaultFilter;
+    // Parameters meant for one of them decide (the command line has checked
+    // that each belongs to one); with both kinds the default reports the rest.
+    if (default_only) return kDefaultFilter;
+    std::string why = fallback_only
+                          ? format("'{}' is a parameter of {}, not of {}", fallback_param,
+                                   kFallbackFilter, kDefaultFilter)
+                          : default_filter_unusable(spec, params, *preferred);
+    if (why.empty()) return kDefaultFilter;
+    if (!fallback_only) why = label + " " + why;
     if (params.warn)
-        params.warn(format("{} has no layer {} (written by gkrender); denoising with "
-                           "filter={} instead of the default {}",
-                           label, Strutil::join(missing, ", "), kFallbackFilter,
-                           kDefaultFilter));
+        params.warn(format("{}; denoising with filter={} instead of the default {}", why,
+                           kFallbackFilter, kDefaultFilter));
     return kFallbackFilter;
 }
 
@@ -207,10 +239,13 @@ std::string describe_params(const FilterPlugin& plugin, const std::vector<double
     return Strutil::join(parts, " ");
 }
 
+/// The paper's filters refuse a window larger than the image; the others
+/// clip their windows (as the volume filter's help says).
 bool check_window(const FilterSetup& setup, const ROI& roi, std::string& error)
 {
     int window = 2 * setup.radius + 1;
-    if (setup.radius < 0 || (window <= roi.width() && window <= roi.height()))
+    if (setup.radius < 0 || !setup.chosen->medium_only() ||
+        (window <= roi.width() && window <= roi.height()))
         return true;
     error = format("window {}x{} (radius={}) is larger than the {}x{} image; pass "
                    "--denoise:radius=N with 2N+1 <= {}",

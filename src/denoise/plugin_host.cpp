@@ -205,6 +205,10 @@ std::string copy_table(const T* table, int count, const char* what, std::vector<
         return std::string("has a broken ") + what + " table";
     if (count == 0) return "";
     const size_t stride = table->struct_size;
+    if (stride > 16 * sizeof(T))
+        return std::string("has ") + what + " entries of " + std::to_string(stride) +
+               " bytes, more than any version of this API could have; the descriptor is "
+               "broken";
     if (stride < sizeof(T))
         return std::string("has ") + what + " entries of " + std::to_string(stride) +
                " bytes, fewer than the " + std::to_string(sizeof(T)) +
@@ -270,8 +274,19 @@ std::string check_header(const gkd_filter_plugin& d, const std::string& file_nam
 /// Checks the copied tables; "" when sound.
 std::string check_tables(const std::vector<gkd_param_desc>& params,
                          const std::vector<gkd_layer_desc>& inputs,
-                         const std::vector<gkd_layer_desc>& outputs)
+                         const std::vector<gkd_layer_desc>& outputs, int flags)
 {
+    auto writes = [&](const char* name) {
+        return std::any_of(outputs.begin(), outputs.end(), [&](const gkd_layer_desc& l) {
+            return l.name && std::string(l.name) == name;
+        });
+    };
+    // The host blends a medium-only filter's indirect Lab with the bilateral's.
+    if ((flags & GKD_FILTER_MEDIUM_ONLY) &&
+        !(outputs.size() == 1 && writes("indirect_lab")))
+        return "is flagged GKD_FILTER_MEDIUM_ONLY but does not write indirect_lab alone";
+    if (writes("indirect") && writes("indirect_lab"))
+        return "writes both indirect and indirect_lab; choose one";
     std::set<std::string> seen;
     for (const gkd_param_desc& p : params) {
         std::string problem = check_param_desc(p);
@@ -565,7 +580,8 @@ const FilterPlugin* PluginRegistry::find(const std::string& name,
         problem = copy_table(desc->outputs, desc->num_outputs, "output layer",
                              plugin->outputs_);
     if (problem.empty())
-        problem = check_tables(plugin->params_, plugin->inputs_, plugin->outputs_);
+        problem =
+            check_tables(plugin->params_, plugin->inputs_, plugin->outputs_, desc->flags);
     if (!problem.empty()) {
         dlclose(handle);
         error = "filter plugin '" + path + "' " + problem;

@@ -8,11 +8,14 @@ namespace gk {
 
 namespace {
 
-/// Cubic cells over the medium's box with cell-centred values, x fastest.
+/// Cells over exactly the medium's box with cell-centred values, x fastest.
+/// They are as near cubic as whole counts allow: a cell that reached past
+/// the box would average empty space into the faces' extinction, and the
+/// light entering the face next to the camera would seem unattenuated there.
 struct CoarseGrid {
     Vec3 origin{0}; // the box's min corner
-    float cell = 1; // edge length
-    int n[3]   = {1, 1, 1};
+    Vec3 cell{1};   // edge lengths
+    int n[3] = {1, 1, 1};
 
     size_t count() const { return size_t(n[0]) * n[1] * n[2]; }
     size_t index(int i, int j, int k) const { return (size_t(k) * n[1] + j) * n[0] + i; }
@@ -26,9 +29,12 @@ CoarseGrid make_grid(const Box3& box, int cells_on_longest_axis)
 {
     CoarseGrid g;
     const Vec3 size = box.size();
-    g.cell          = std::max({size.x, size.y, size.z}) / float(cells_on_longest_axis);
-    for (int a = 0; a < 3; ++a)
-        g.n[a] = std::max(1, int(std::ceil(size[a] / g.cell)));
+    const float target =
+        std::max({size.x, size.y, size.z}) / float(cells_on_longest_axis);
+    for (int a = 0; a < 3; ++a) {
+        g.n[a]    = std::max(1, int(std::ceil(size[a] / target)));
+        g.cell[a] = size[a] / float(g.n[a]);
+    }
     g.origin = box.min;
     return g;
 }
@@ -42,7 +48,7 @@ void trilinear(const CoarseGrid& g, const std::vector<float>& values, int stride
     float f[3];
     for (int a = 0; a < 3; ++a) {
         const float u =
-            std::clamp((p[a] - g.origin[a]) / g.cell - 0.5f, 0.0f, float(g.n[a] - 1));
+            std::clamp((p[a] - g.origin[a]) / g.cell[a] - 0.5f, 0.0f, float(g.n[a] - 1));
         i0[a] = std::min(int(u), std::max(0, g.n[a] - 2));
         f[a]  = g.n[a] > 1 ? u - float(i0[a]) : 0.0f;
     }
@@ -88,23 +94,37 @@ struct Upstream {
     }
 };
 
+/// The axis along which w crosses cells fastest, and the distance from a
+/// cell centre to its upstream point one cell back along that axis.
+int sweep_axis(const CoarseGrid& g, const Vec3& w)
+{
+    int a = 0;
+    for (int k = 1; k < 3; ++k)
+        if (std::abs(w[k]) / g.cell[k] > std::abs(w[a]) / g.cell[a]) a = k;
+    return a;
+}
+float upstream_distance(const CoarseGrid& g, const Vec3& w)
+{
+    const int a = sweep_axis(g, w);
+    return g.cell[a] / std::abs(w[a]);
+}
+
 /// Visits every cell so that its upstream slice (against the travel direction
 /// w) is done before it: visit(cell, upstream). Cells of a slice run in
 /// parallel. This is the semi-Lagrangian plane sweep of discrete ordinates.
 template <class Visit>
 void sweep(const CoarseGrid& g, const Vec3& w, const Visit& visit)
 {
-    int a = 0;
-    for (int k = 1; k < 3; ++k)
-        if (std::abs(w[k]) > std::abs(w[a])) a = k;
+    // One cell back along the sweep axis, the upstream point is less than
+    // one cell away along the other two.
+    const int a = sweep_axis(g, w);
     const int b = (a + 1) % 3, c = (a + 2) % 3;
-    const int step     = w[a] > 0 ? 1 : -1;
-    const float inv_wa = 1.0f / std::abs(w[a]);
+    const int step       = w[a] > 0 ? 1 : -1;
+    const float distance = upstream_distance(g, w);
     // Offset of the upstream point, in cells, along b and c: within [-1, 1].
-    const float ob = -w[b] * inv_wa, oc = -w[c] * inv_wa;
+    const float ob = -w[b] * distance / g.cell[b], oc = -w[c] * distance / g.cell[c];
     const int fb = int(std::floor(ob)), fc = int(std::floor(oc));
     const float tb = ob - float(fb), tc = oc - float(fc);
-    const float distance = g.cell * inv_wa;
     for (int s = 0; s < g.n[a]; ++s) {
         const int ia = step > 0 ? s : g.n[a] - 1 - s;
         tbb::parallel_for(tbb::blocked_range<int>(0, g.n[c]), [&](const auto& rows) {
@@ -245,16 +265,15 @@ struct CellStep {
 /// The fluence of the light emitted by `emission` (isotropic radiance per unit
 /// length, RGB), transported by discrete-ordinates sweeps along ordinates().
 /// Radiance along each ordinate is integrated exactly over a cell of constant
-/// extinction. The axes step one cell, the diagonals sqrt(3) cells.
-std::vector<RGB> sweep_fluence(const CoarseGrid& g, const CellStep steps[2],
+/// extinction; steps[k] is ordinates()[k]'s step from its upstream point.
+std::vector<RGB> sweep_fluence(const CoarseGrid& g, const std::vector<CellStep>& steps,
                                const std::vector<RGB>& emission)
 {
     std::vector<RGB> fluence(g.count(), RGB(0)), radiance(g.count());
     const float solid_angle = 4 * kPi / float(ordinates().size());
-    for (const Vec3& w : ordinates()) {
-        const bool diagonal  = w.x != 0 && w.y != 0;
-        const CellStep& step = steps[diagonal ? 1 : 0];
-        sweep(g, w, [&](size_t cell, const Upstream& up) {
+    for (size_t k = 0; k < ordinates().size(); ++k) {
+        const CellStep& step = steps[k];
+        sweep(g, ordinates()[k], [&](size_t cell, const Upstream& up) {
             radiance[cell] = up.sample_rgb(radiance) * step.transmittance[cell] +
                              emission[cell] * step.gain[cell];
         });
@@ -271,12 +290,13 @@ std::vector<RGB> sweep_fluence(const CoarseGrid& g, const CellStep steps[2],
 std::vector<RGB> multiple_scattering_fluence(const CoarseGrid& g,
                                              const std::vector<float>& sigma,
                                              const std::vector<RGB>& uncollided,
-                                             const RGB& albedo, int orders)
+                                             const RGB& albedo, int orders, bool tail)
 {
-    const size_t n          = g.count();
-    const CellStep steps[2] = {CellStep(sigma, g.cell),
-                               CellStep(sigma, g.cell * std::sqrt(3.0f))};
-    std::vector<RGB> total(n, RGB(0)), emission(n), fluence;
+    const size_t n = g.count();
+    std::vector<CellStep> steps;
+    for (const Vec3& w : ordinates())
+        steps.emplace_back(sigma, upstream_distance(g, w));
+    std::vector<RGB> total(n, RGB(0)), emission(n), fluence(n, RGB(0));
     for (size_t i = 0; i < n; ++i)
         emission[i] = albedo * uncollided[i] * (sigma[i] / (4 * kPi));
     RGB last_sum(0), before_sum(0);
@@ -291,15 +311,16 @@ std::vector<RGB> multiple_scattering_fluence(const CoarseGrid& g,
         before_sum = last_sum;
         last_sum   = sum;
     }
-    RGB tail;
+    if (!tail) return total;
+    RGB tail_factor;
     for (int c = 0; c < 3; ++c) {
         const double ratio =
             before_sum[c] > 0 ? std::clamp(double(last_sum[c]) / before_sum[c], 0.0, 0.95)
                               : 0.0;
-        tail[c] = float(ratio / (1 - ratio));
+        tail_factor[c] = float(ratio / (1 - ratio));
     }
     for (size_t i = 0; i < n; ++i)
-        total[i] += fluence[i] * tail;
+        total[i] += fluence[i] * tail_factor;
     return total;
 }
 
@@ -328,8 +349,9 @@ GuideField guide_field(const MediumT& medium, const Lights& lights,
         for (size_t i = 0; i < n; ++i)
             uncollided[i] += l.irradiance * transmittance.back()[i];
     }
-    const std::vector<RGB> scattered = multiple_scattering_fluence(
-        f.grid, sigma, uncollided, medium.albedo(), settings.scattering_orders);
+    const std::vector<RGB> scattered =
+        multiple_scattering_fluence(f.grid, sigma, uncollided, medium.albedo(),
+                                    settings.scattering_orders, settings.tail);
     const int stride = f.stride();
     f.values.resize(n * size_t(stride));
     for (size_t i = 0; i < n; ++i) {
@@ -362,21 +384,26 @@ PixelGuides trace_guides(const MediumT& medium, typename MediumT::Sampler& sampl
             field.lights[l].irradiance *
             medium.phase().eval(-ray.direction, -field.lights[l].direction);
     const RGB albedo = medium.albedo();
-    const float step = 0.25f * field.grid.cell;
-    float values[64];
+    const float step =
+        0.25f * std::min({field.grid.cell.x, field.grid.cell.y, field.grid.cell.z});
+    std::vector<float> values(size_t(field.stride()));
     float transmittance = 1;
     float t0, t1;
     if (intersect_box(medium.bounds(), ray, kInfty, t0, t1)) {
         auto walk = sampler.along(ray);
         walk.for_each_majorant(t0, t1, [&](const MajorantSegment& seg) {
             if (!(seg.sigma_maj > 0)) return true;
-            for (float t = seg.t0; t < seg.t1; t += step) {
-                const float dt    = std::min(step, seg.t1 - t);
+            // An integer count of steps: t += step stops advancing where t is
+            // 2^23 steps from the camera.
+            const int steps = std::max(1, int(std::ceil((seg.t1 - seg.t0) / step)));
+            const float dt  = (seg.t1 - seg.t0) / float(steps);
+            for (int k = 0; k < steps; ++k) {
+                const float t     = seg.t0 + float(k) * dt;
                 const float sigma = walk.sigma_t(t + 0.5f * dt);
                 const float tau   = sigma * dt;
                 if (tau <= 0) continue;
                 trilinear(field.grid, field.values, field.stride(), ray.at(t + 0.5f * dt),
-                          values);
+                          values.data());
                 const float scattered = transmittance * (1 - std::exp(-tau));
                 RGB in_direct(0);
                 for (size_t l = 0; l < num_lights; ++l)
@@ -408,9 +435,7 @@ void render_guides(const Scene& scene, const GuideSettings& settings, Film& film
         std::visit(
             [&](const auto& medium) {
                 const GuideField field = guide_field(medium, scene.lights, settings);
-                if (field.stride() > 64)
-                    throw std::runtime_error("the guides support at most 61 lights");
-                const bool background = !scene.render.transparent;
+                const bool background  = !scene.render.transparent;
                 tbb::parallel_for(
                     tbb::blocked_range<int>(0, film.height), [&](const auto& rows) {
                         auto sampler = medium.sampler();

@@ -23,7 +23,9 @@ struct GuideSettings {
     // correlated 0.921 with the rendered indirect light, 24 orders 0.950, and
     // 48 no better; 24 cut the denoiser's indirect error by 9 %.
     int scattering_orders = 24;
-    int threads           = 0; // 0: all hardware threads
+    // The geometric tail for the orders beyond; off where max_depth caps them.
+    bool tail   = true;
+    int threads = 0; // 0: all hardware threads
 };
 
 /// Writes guide_direct, guide_indirect and optical_depth of every pixel.

@@ -231,6 +231,12 @@ Film render(const Scene& scene, const RenderOptions& options)
     if (options.guides) {
         GuideSettings guides;
         guides.threads = options.threads;
+        // The indirect light holds max_depth - 1 orders at most.
+        const int orders = std::max(0, scene.render.max_depth - 1);
+        if (orders <= guides.scattering_orders) {
+            guides.scattering_orders = orders;
+            guides.tail              = false;
+        }
         render_guides(scene, guides, film);
     }
     return film;

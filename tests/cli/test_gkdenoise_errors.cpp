@@ -125,11 +125,48 @@ TEST_CASE("a denoised file has the filtered layer and names its filter", "[binar
     CHECK(result.spec().full_width == 16);
 }
 
-TEST_CASE("--list-filters lists the four filters of the paper", "[binary]")
+TEST_CASE("without filter=, an input lacking the volume filter's layers gets gradient",
+          "[binary]")
+{
+    // make_render writes the layers of the paper's filters, no half buffers
+    // or guides, as a render from another renderer would.
+    std::string in    = render_file("foreign.exr", {16, 12, 1.0f});
+    std::string out   = test::scratch("foreign_out.exr");
+    test::RunResult r = test::gkdenoise(in + " --denoise -o " + out);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("has no layer direct_a") &&
+                             Catch::Contains("denoising with filter=gradient"));
+    ImageBuf result(out);
+    REQUIRE(result.read());
+    CHECK(result.spec().get_string_attribute("gkdenoise:filter") == "gradient");
+}
+
+TEST_CASE("a parameter only gradient takes, given without filter=, selects gradient",
+          "[binary]")
+{
+    // Scripts written when gradient was the default keep working, with a
+    // warning that names the parameter.
+    std::string in    = render_file("old_script.exr", {16, 12, 1.0f});
+    std::string out   = test::scratch("old_script_out.exr");
+    test::RunResult r = test::gkdenoise(in + " --denoise:sigma_g=2:radius=2 -o " + out);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("'sigma_g' is a parameter of gradient"));
+    ImageBuf result(out);
+    REQUIRE(result.read());
+    CHECK(result.spec().get_string_attribute("gkdenoise:filter") == "gradient");
+    CHECK_THAT(result.spec().get_string_attribute("gkdenoise:params"),
+               Catch::Contains("sigma_g=2"));
+}
+
+TEST_CASE("--list-filters lists the volume filter and the four filters of the paper",
+          "[binary]")
 {
     test::RunResult r = test::gkdenoise("--list-filters");
     CHECK(r.status == 0);
-    for (const char* name : {"bilateral", "extbilateral", "trilateral", "gradient"})
+    for (const char* name :
+         {"volume", "bilateral", "extbilateral", "trilateral", "gradient"})
         CHECK_THAT(r.output, Catch::Contains(name));
 }
 

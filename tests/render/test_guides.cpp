@@ -79,3 +79,51 @@ TEST_CASE("the guides follow the rendered direct and indirect light of the cloud
         CHECK(correlation(film, Aov::guide_indirect, Aov::indirect, c) > 0.9);
     }
 }
+
+TEST_CASE("the direct guide follows an oblique sun's analytic single scattering")
+{
+    // The sun travels along w = (0.6, 0, -0.8): from the point at height z on
+    // the camera ray (x = y = 0) the way to the sun leaves the box [-1, 1]^3
+    // through the top (length (1 - z) / 0.8) or through x = -1 (1 / 0.6),
+    // whichever comes first. The sweep's upstream point then falls between
+    // cells, which the axis-aligned case never tests.
+    const float sigma_t = 0.8f, albedo = 0.9f, g = 0.2f;
+    SceneDesc d = sunlit_box(sigma_t, albedo, g);
+    const Vec3 w(0.6f, 0.0f, -0.8f);
+    d.lights.directional = {{w, RGB(2.0f)}};
+    d.camera             = telephoto_camera(1); // one pixel, its ray on the z axis
+    Film film            = render(make_scene(d), RenderOptions{0, false});
+    // wo = +z (back to the camera), wi = -w (to the sun): cos theta = -(wo . wi).
+    const double cos_theta = -(0.8);
+    const double phase =
+        (1 - g * g) / (4 * kPi * std::pow(1 + g * g - 2 * g * cos_theta, 1.5));
+    double expected = 0;
+    const int n     = 20000;
+    for (int i = 0; i < n; ++i) { // midpoint rule over the depth t in [0, 2]
+        const double t = (i + 0.5) * 2.0 / n, z = 1 - t;
+        const double to_sun = std::min((1 - z) / 0.8, 1 / 0.6);
+        expected += std::exp(-sigma_t * (t + to_sun)) * sigma_t * (2.0 / n);
+    }
+    expected *= 2.0 * albedo * phase;
+    for (size_t p = 0; p < film.pixels(); ++p)
+        CHECK(film.value(Aov::guide_direct, p) == Approx(expected).epsilon(0.03));
+}
+
+TEST_CASE("a sun from the side reaches the camera ray through the medium it crosses")
+{
+    // The box spans x in [-0.2, 2] and the camera ray runs at x = 0: light
+    // from -x crosses 0.2 of medium to reach it, light from +x 2.0, so with
+    // sigma_t = 1 the first is brighter by about exp(1.8) = 6 (the sweep
+    // along x must run with the light, not against it).
+    SceneDesc base     = sunlit_box(1.0f, 0.9f, 0.0f);
+    base.medium.bounds = Box3(Vec3(-0.2f, -1, -1), Vec3(2, 1, 1));
+    base.camera        = telephoto_camera(1); // one pixel, its ray on the z axis
+    auto lit_towards   = [&](float x) {
+        SceneDesc d          = base;
+        d.lights.directional = {{Vec3(x, 0, 0), RGB(1.0f)}};
+        Film f               = render(make_scene(d), RenderOptions{0, false});
+        return double(f.value(Aov::guide_direct, 0));
+    };
+    const double from_minus_x = lit_towards(+1), from_plus_x = lit_towards(-1);
+    CHECK(from_minus_x / from_plus_x == Approx(std::exp(1.8)).epsilon(0.02));
+}
