@@ -130,7 +130,7 @@ TEST_CASE("without filter=, an input lacking the volume filter's layers gets gra
 {
     // make_render writes the layers of the paper's filters, no half buffers
     // or guides, as a render from another renderer would.
-    std::string in    = render_file("foreign.exr", {16, 12, 1.0f});
+    std::string in    = render_file("foreign.exr", {24, 20, 1.0f});
     std::string out   = test::scratch("foreign_out.exr");
     test::RunResult r = test::gkdenoise(in + " --denoise -o " + out);
     INFO(r.output);
