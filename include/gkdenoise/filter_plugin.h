@@ -85,8 +85,10 @@ typedef struct gkd_layer {
                       optional input the image does not have */
 } gkd_layer;
 
-/* Called by the plugin now and then with its progress in [0, 1]. A nonzero
- * return asks it to stop: it returns GKD_RUN_CANCELLED as soon as it can. */
+/* Called by the plugin now and then with its progress in [0, 1], from any
+ * thread but from one at a time (the host's callback is not reentrant). A
+ * nonzero return asks it to stop: it returns GKD_RUN_CANCELLED as soon as it
+ * can. */
 typedef int (*gkd_progress_fn)(void* context, double fraction);
 
 #define GKD_RUN_OK 0

@@ -21,10 +21,11 @@ void ProgressBar::advance(long long work_done)
 {
     long long done = done_.fetch_add(work_done) + work_done;
     if (!enabled_) return;
-    auto now = std::chrono::steady_clock::now();
-    if (now - last_draw_ < std::chrono::milliseconds(100) && done < total_) return;
+    // last_draw_ is read and written only under the lock.
     std::unique_lock<std::mutex> lock(draw_mutex_, std::try_to_lock);
     if (!lock.owns_lock()) return;
+    auto now = std::chrono::steady_clock::now();
+    if (now - last_draw_ < std::chrono::milliseconds(100) && done < total_) return;
     last_draw_ = now;
     draw(done);
 }

@@ -315,7 +315,8 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
 bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
                 const Inputs& inputs, const DenoiseParams& params,
                 const std::string& space, const std::string& xyz_space, int nthreads,
-                std::map<std::string, std::vector<float>>& results, std::string& error)
+                std::map<std::string, std::vector<float>>& results, std::string& error,
+                const CancelCheck& progress = {})
 {
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
@@ -335,7 +336,8 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
         results[light].assign(n * 3, 0.0f);
         layers.outputs[l.name] = results[light].data();
     }
-    if (!plugin.run(inputs.width, inputs.height, layers, values, nthreads, error)) {
+    if (!plugin.run(inputs.width, inputs.height, layers, values, nthreads, error,
+                    progress)) {
         error = format("filter '{}' failed: {}", plugin.name(), error);
         return false;
     }
@@ -499,10 +501,19 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
         !params.color->xyz_colorspace(params.xyz, xyz_space, error))
         return fail_plain(error);
 
-    ProgressBar progress("gkdenoise: denoising", 5, params.progress);
+    // Steps of the bar: reading 5, the chosen filter 80 (as it reports its
+    // own progress), the fallback 10, assembling 5.
+    ProgressBar progress("gkdenoise: denoising", 100, params.progress);
     Inputs inputs;
     read_inputs(*in, roi, channels, params, label, inputs);
-    progress.advance();
+    progress.advance(5);
+    long long filter_steps            = 0; // of the chosen filter's 80, shown so far
+    const CancelCheck filter_progress = [&](double fraction) {
+        const long long steps = std::clamp<long long>(std::llround(80 * fraction), 0, 80);
+        if (steps > filter_steps) progress.advance(steps - filter_steps);
+        filter_steps = std::max(filter_steps, steps);
+        return false; // gkdenoise itself never cancels a run
+    };
 
     // Filter: the chosen filter where it applies, the bilateral elsewhere
     // (each runs only if some pixel needs it), blended by the mask.
@@ -513,14 +524,15 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
         any_empty  = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
     }
     std::map<std::string, std::vector<float>> filtered, fallback;
-    if (any_medium && !run_filter(*filters.chosen, filters.chosen_values, inputs, params,
-                                  space, xyz_space, nthreads, filtered, error))
+    if (any_medium &&
+        !run_filter(*filters.chosen, filters.chosen_values, inputs, params, space,
+                    xyz_space, nthreads, filtered, error, filter_progress))
         return fail_plain(error);
-    progress.advance(2);
+    progress.advance(80 - filter_steps);
     if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
                                  params, space, xyz_space, nthreads, fallback, error))
         return fail_plain(error);
-    progress.advance();
+    progress.advance(10);
     if (!any_medium)
         filtered.swap(fallback);
     else if (any_empty)
@@ -569,7 +581,7 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
                        format("bilateral {}", describe_params(fb, fb_values)));
     }
     meta.attribute("gkdenoise:colorspace", space);
-    progress.advance();
+    progress.advance(5);
     progress.finish();
     dst.swap(out);
     return true;
