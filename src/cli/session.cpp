@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include <sys/resource.h>
+
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
@@ -263,9 +265,14 @@ int Session::run()
         if (stopped_) return 0;
         warn_unused();
     }
-    if (options.runstats)
+    if (options.runstats) {
+        // The true peak (ru_maxrss, kB on Linux); Sysutil::memory_used is the
+        // resident memory now, which was labelled the peak before.
+        struct rusage usage {};
+        getrusage(RUSAGE_SELF, &usage);
         std::fprintf(stderr, "gkdenoise: %.3fs, peak memory %.1f MB\n", timer(),
-                     Sysutil::memory_used(true) / (1024.0 * 1024.0));
+                     double(usage.ru_maxrss) / 1024.0);
+    }
     return 0;
 }
 
