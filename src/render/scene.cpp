@@ -131,7 +131,9 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
             const json& b = r.at("bounds");
             if (!b.is_array() || b.size() != 2)
                 r.fail("medium.bounds", "must be [[xmin,ymin,zmin],[xmax,ymax,zmax]]");
-            ObjectReader lohi(json{{"min", b[0]}, {"max", b[1]}}, "medium.bounds", file);
+            // Named: the reader keeps a reference to the object it reads.
+            const json corners = {{"min", b[0]}, {"max", b[1]}};
+            ObjectReader lohi(corners, "medium.bounds", file);
             lohi.read_vec3("min", lo);
             lohi.read_vec3("max", hi);
         }

@@ -73,6 +73,18 @@ TEST_CASE("every documented scene key is read as written")
     REQUIRE(std::holds_alternative<GridMedium>(scene.medium));
 }
 
+TEST_CASE("a homogeneous medium's bounds are read as written")
+{
+    // The reader of "bounds" used to keep a reference to a temporary (ASan:
+    // stack-use-after-scope), so the key never worked.
+    SceneDesc d = load_scene_file(write_file("test_scene_box.json", R"({
+  "medium": {"type": "homogeneous", "bounds": [[-1, -2, -3], [4, 5, 6]], "density": 2}
+})"));
+    CHECK(d.medium.bounds.min == Vec3(-1, -2, -3));
+    CHECK(d.medium.bounds.max == Vec3(4, 5, 6));
+    CHECK(d.medium.density == 2);
+}
+
 TEST_CASE("an unknown key is an error naming its path and the closest key")
 {
     std::string text = kValidScene;
