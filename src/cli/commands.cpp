@@ -6,6 +6,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/strutil.h>
 
+#include "common/exr_compression.h"
 #include "common/spelling.h"
 #include "denoise/denoise_op.h"
 #include "denoise/lab_error.h"
@@ -106,8 +107,13 @@ bool action_output(Session& s, const Invocation& inv)
                       "name or -i FILE before -o");
     std::string type = modifier(inv, "datatype", s.options.datatype);
     if (!check_datatype(s, inv.token, type)) return false;
-    return s.write(s.stack.back(), inv.args[0], inv.token + 1, type,
-                   modifier(inv, "compression", s.options.compression));
+    const std::string compression = modifier(inv, "compression", s.options.compression);
+    std::string error;
+    // "" is the writer's default; other formats have compressions of their own.
+    const bool exr = Strutil::iends_with(inv.args[0], ".exr");
+    if (exr && !compression.empty() && !check_exr_compression(compression, error))
+        return s.fail(inv.token, "-o: " + error);
+    return s.write(s.stack.back(), inv.args[0], inv.token + 1, type, compression);
 }
 
 // oiiotool's channel-list syntax: "R,G,B", "0,2", "Y=R", "A=1.0", "=0.5";
@@ -397,7 +403,7 @@ bool option_datatype(Session& s, const Invocation& inv)
 
 bool option_compression(Session& s, const Invocation& inv)
 {
-    s.options.compression = inv.args[0];
+    s.options.compression = inv.args[0]; // checked by -o, which knows the format
     return true;
 }
 

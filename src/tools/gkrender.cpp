@@ -11,6 +11,7 @@
 
 #include "common/aov_layers.h"
 #include "common/atomic_output.h"
+#include "common/exr_compression.h"
 #include "common/spelling.h"
 #include "gk/version.h"
 #include "render/aov_output.h"
@@ -141,7 +142,13 @@ Options parse_command_line(int argc, char** argv)
         {"--deep", {true, [&](const std::string& v) { o.deep_output = v; }}},
         {"--preview", {true, [&](const std::string& v) { o.preview = v; }}},
         {"--write-vdb", {true, [&](const std::string& v) { o.write_vdb = v; }}},
-        {"--compression", {true, [&](const std::string& v) { o.compression = v; }}},
+        {"--compression",
+         {true,
+          [&](const std::string& v) {
+              std::string error;
+              if (!check_exr_compression(v, error)) fail("--compression: " + error);
+              o.compression = v;
+          }}},
         {"--transparent", {false, [&](const std::string&) { o.transparent = true; }}},
         {"--half", {false, [&](const std::string&) { o.half = true; }}},
         {"--no-guides", {false, [&](const std::string&) { o.guides = false; }}},

@@ -90,6 +90,10 @@ TEST_CASE("a misspelled command or modifier names the closest spelling", "[error
     check_refused(in + " --denoise:filter=gradient:sigma_dd=2 -o " + out, out,
                   "did you mean 'sigma_d'");
     check_refused(in + " --denoise:radiuss=2 -o " + out, out, "did you mean 'radius'");
+    // OIIO writes zip for a compression it does not know; we refuse it.
+    check_refused(in + " --compression pizz -o " + out, out, "did you mean 'piz'");
+    check_refused(in + " -o:compression=dwaa:x " + out, out,
+                  "level that is not an integer");
     check_refused(in + " --denoise:filter=gradiant -o " + out, out, "gradient");
     check_refused(in + " --add:foo=1 -o " + out, out, "--add has no modifier 'foo'");
 }

@@ -21,6 +21,7 @@ expect_error "cannot open scene file" --scene "$work/none.json" -o "$work/a.exr"
 expect_error "--res expects WxH" --res 40 -o "$work/a.exr"
 expect_error "--spp expects an integer" --spp 0 -o "$work/a.exr"
 expect_error "not writable\|does not exist" --res 8x8 --spp 1 -o /nonexistent/dir/a.exr
+expect_error "'zipp' is not an EXR compression; did you mean 'zip'" --compression zipp --res 8x8 --spp 1 -o "$work/a.exr"
 [ -e "$work/a.exr" ] && { echo "FAIL: an output was left behind"; failures=$((failures + 1)); }
 
 "$gkrender" --scene cloud --res 24x24 --spp 4 -q -o "$work/flat.exr" --deep "$work/deep.exr" \
