@@ -395,6 +395,96 @@ bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
     return true;
 }
 
+/// The chosen filter where it applies and, for the paper's filters, the
+/// bilateral elsewhere (each runs only if some pixel needs it), blended by
+/// the mask: the filtered light layers, by name.
+bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
+                  const DenoiseParams& params, const std::string& space,
+                  const std::string& xyz_space, int nthreads, ProgressBar& progress,
+                  std::map<std::string, std::vector<float>>& filtered, std::string& error)
+{
+    bool any_medium = true, any_empty = false;
+    if (filters.bilateral) {
+        const std::vector<float>& mask = inputs.at("mask");
+        any_medium = std::any_of(mask.begin(), mask.end(), [](float m) { return m > 0; });
+        any_empty  = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
+    }
+    long long filter_steps            = 0; // of the chosen filter's 80, shown so far
+    const CancelCheck filter_progress = [&](double fraction) {
+        const long long steps = std::clamp<long long>(std::llround(80 * fraction), 0, 80);
+        if (steps > filter_steps) progress.advance(steps - filter_steps);
+        filter_steps = std::max(filter_steps, steps);
+        return false; // gkdenoise itself never cancels a run
+    };
+    std::map<std::string, std::vector<float>> fallback;
+    if (any_medium &&
+        !run_filter(*filters.chosen, filters.chosen_values, inputs, params, space,
+                    xyz_space, nthreads, filtered, error, filter_progress))
+        return false;
+    progress.advance(80 - filter_steps);
+    if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
+                                 params, space, xyz_space, nthreads, fallback, error))
+        return false;
+    progress.advance(10);
+    if (!any_medium)
+        filtered.swap(fallback);
+    else if (any_empty)
+        blend(filtered.at("indirect"), fallback.at("indirect"), inputs.at("mask"));
+    return true;
+}
+
+/// A copy of `in` with "<layer>_denoised" per filtered light layer, and the
+/// beauty as the sum of the light layers, filtered where they were.
+bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
+              const LayerChannels& channels, const Inputs& inputs,
+              const std::map<std::string, std::vector<float>>& filtered,
+              const DenoiseParams& params, int nthreads, std::string& error)
+{
+    const std::vector<std::string> lights = {"direct", "indirect"};
+    std::vector<std::string> filtered_lights, file_layers;
+    for (const std::string& light : lights)
+        if (filtered.count(light)) {
+            filtered_lights.push_back(light);
+            const std::string layer = params.layers.file_layer(light);
+            file_layers.push_back(layer.empty() ? light : layer);
+        }
+    std::vector<std::vector<int>> denoised;
+    if (!add_denoised_layers(out, in, file_layers, denoised, nthreads, error))
+        return false;
+    for (size_t k = 0; k < filtered_lights.size(); ++k) {
+        const std::string& light = filtered_lights[k];
+        if (roi != in.roi()) // outside the ROI the "denoised" layer is the input
+            write_channels(out, in.roi(), denoised[k],
+                           read_channels(in, in.roi(), channels.layers.at(light)).data());
+        write_channels(out, roi, denoised[k], filtered.at(light).data());
+    }
+    std::vector<float> beauty(size_t(roi.npixels()) * 3, 0.0f);
+    for (const std::string& light : lights) {
+        const std::vector<float>& v =
+            filtered.count(light) ? filtered.at(light) : inputs.at(light);
+        for (size_t i = 0; i < beauty.size(); ++i)
+            beauty[i] += v[i];
+    }
+    write_channels(out, roi, channels.color, beauty.data());
+    return true;
+}
+
+void add_denoise_metadata(ImageSpec& meta, const FilterSetup& filters,
+                          const std::string& space)
+{
+    meta.attribute("gkdenoise:filter", filters.chosen->name());
+    meta.attribute("gkdenoise:params",
+                   describe_params(*filters.chosen, filters.chosen_values));
+    if (filters.chosen->medium_only()) {
+        const FilterPlugin& fb = filters.bilateral ? *filters.bilateral : *filters.chosen;
+        const std::vector<double>& fb_values =
+            filters.bilateral ? filters.bilateral_values : filters.chosen_values;
+        meta.attribute("gkdenoise:fallback",
+                       format("bilateral {}", describe_params(fb, fb_values)));
+    }
+    meta.attribute("gkdenoise:colorspace", space);
+}
+
 } // namespace
 
 std::string DenoiseLayers::file_layer(const std::string& name) const
@@ -507,80 +597,14 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& params, RO
     Inputs inputs;
     read_inputs(*in, roi, channels, params, label, inputs);
     progress.advance(5);
-    long long filter_steps            = 0; // of the chosen filter's 80, shown so far
-    const CancelCheck filter_progress = [&](double fraction) {
-        const long long steps = std::clamp<long long>(std::llround(80 * fraction), 0, 80);
-        if (steps > filter_steps) progress.advance(steps - filter_steps);
-        filter_steps = std::max(filter_steps, steps);
-        return false; // gkdenoise itself never cancels a run
-    };
-
-    // Filter: the chosen filter where it applies, the bilateral elsewhere
-    // (each runs only if some pixel needs it), blended by the mask.
-    bool any_medium = true, any_empty = false;
-    if (filters.bilateral) {
-        const std::vector<float>& mask = inputs.at("mask");
-        any_medium = std::any_of(mask.begin(), mask.end(), [](float m) { return m > 0; });
-        any_empty  = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
-    }
-    std::map<std::string, std::vector<float>> filtered, fallback;
-    if (any_medium &&
-        !run_filter(*filters.chosen, filters.chosen_values, inputs, params, space,
-                    xyz_space, nthreads, filtered, error, filter_progress))
+    std::map<std::string, std::vector<float>> filtered;
+    if (!filter_frame(filters, inputs, params, space, xyz_space, nthreads, progress,
+                      filtered, error))
         return fail_plain(error);
-    progress.advance(80 - filter_steps);
-    if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
-                                 params, space, xyz_space, nthreads, fallback, error))
-        return fail_plain(error);
-    progress.advance(10);
-    if (!any_medium)
-        filtered.swap(fallback);
-    else if (any_empty)
-        blend(filtered.at("indirect"), fallback.at("indirect"), inputs.at("mask"));
-
-    // Assemble: "<layer>_denoised" per filtered light layer, and the beauty
-    // as the sum of the light layers, filtered where they were.
-    const std::vector<std::string> lights = {"direct", "indirect"};
-    std::vector<std::string> filtered_lights, file_layers;
-    for (const std::string& light : lights)
-        if (filtered.count(light)) {
-            filtered_lights.push_back(light);
-            const std::string layer = params.layers.file_layer(light);
-            file_layers.push_back(layer.empty() ? light : layer);
-        }
     ImageBuf out;
-    std::vector<std::vector<int>> denoised;
-    if (!add_denoised_layers(out, *in, file_layers, denoised, nthreads, error))
+    if (!assemble(out, *in, roi, channels, inputs, filtered, params, nthreads, error))
         return fail_plain(error);
-    for (size_t k = 0; k < filtered_lights.size(); ++k) {
-        const std::string& light = filtered_lights[k];
-        if (roi != in->roi()) // outside the ROI the "denoised" layer is the input
-            write_channels(
-                out, in->roi(), denoised[k],
-                read_channels(*in, in->roi(), channels.layers.at(light)).data());
-        write_channels(out, roi, denoised[k], filtered.at(light).data());
-    }
-    std::vector<float> beauty(size_t(roi.npixels()) * 3, 0.0f);
-    for (const std::string& light : lights) {
-        const std::vector<float>& v =
-            filtered.count(light) ? filtered.at(light) : inputs.at(light);
-        for (size_t i = 0; i < beauty.size(); ++i)
-            beauty[i] += v[i];
-    }
-    write_channels(out, roi, channels.color, beauty.data());
-
-    ImageSpec& meta = out.specmod();
-    meta.attribute("gkdenoise:filter", filters.chosen->name());
-    meta.attribute("gkdenoise:params",
-                   describe_params(*filters.chosen, filters.chosen_values));
-    if (filters.chosen->medium_only()) {
-        const FilterPlugin& fb = filters.bilateral ? *filters.bilateral : *filters.chosen;
-        const std::vector<double>& fb_values =
-            filters.bilateral ? filters.bilateral_values : filters.chosen_values;
-        meta.attribute("gkdenoise:fallback",
-                       format("bilateral {}", describe_params(fb, fb_values)));
-    }
-    meta.attribute("gkdenoise:colorspace", space);
+    add_denoise_metadata(out.specmod(), filters, space);
     progress.advance(5);
     progress.finish();
     dst.swap(out);
