@@ -587,3 +587,29 @@ TEST_CASE("the per-pixel window choice blends the two windows' results", "[volum
     CHECK(from_large > values * 9 / 10);
     CHECK(from_small < values / 20);
 }
+
+TEST_CASE("the volume filter reports progress and stops when the host asks", "[volume]")
+{
+    const VolumeImages img     = random_images(40, 70, 80);
+    const FilterPlugin& plugin = volume_plugin();
+    std::string error;
+    std::vector<double> params;
+    REQUIRE(plugin.resolve_params({}, params, error));
+    Light out;
+    const LayerImages layers = layers_of(img, out);
+    std::vector<double> seen;
+    REQUIRE(plugin.run(img.width, img.height, layers, params, 2, error, [&](double f) {
+        seen.push_back(f);
+        return false;
+    }));
+    REQUIRE(!seen.empty());
+    CHECK(std::is_sorted(seen.begin(), seen.end()));
+    CHECK(seen.back() == Approx(1.0));
+    int calls = 0;
+    CHECK_FALSE(plugin.run(img.width, img.height, layers, params, 2, error, [&](double) {
+        ++calls;
+        return true;
+    }));
+    CHECK_THAT(error, Catch::Matchers::Contains("'volume' was cancelled"));
+    CHECK(calls < int(seen.size())); // it stopped early
+}
