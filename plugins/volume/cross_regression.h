@@ -15,8 +15,8 @@
 // beta0. A small ridge on the slopes, relative to each guide's weighted
 // spread, keeps flat windows well posed.
 //
-// The work runs over bands of rows, each band over every offset; a band's
-// sums stay in cache, and the memory is the band's, not the image's.
+// The work runs over tiles, each tile over every offset; a tile's sums stay
+// in cache, and the memory is the tile's, not the image's.
 #pragma once
 
 #include <algorithm>
@@ -108,11 +108,16 @@ inline void box_row(const float* __restrict in, int n, int f,
 
 } // namespace detail
 
-/// The per-pixel distance of every pixel of row y to its neighbour at offset
-/// (dx, dy), q clamped into the image (a patch that reaches past the border
-/// compares with the edge pixels).
-inline void distance_row(const RegressionInputs& in, int width, int height, int y, int dx,
-                         int dy, float k2, float* __restrict out)
+/// A rectangle of output pixels: rows [y0, y1), columns [x0, x1).
+struct Tile {
+    int x0, x1, y0, y1;
+};
+
+/// The per-pixel distance of the pixels [xa, xb) of row y to their neighbours
+/// at offset (dx, dy), q clamped into the image (a patch that reaches past the
+/// border compares with the edge pixels); out[x - xa].
+inline void distance_row(const RegressionInputs& in, int width, int height, int y, int xa,
+                         int xb, int dx, int dy, float k2, float* __restrict out)
 {
     const int qy     = std::clamp(y + dy, 0, height - 1);
     const size_t row = size_t(y) * width, qrow = size_t(qy) * width;
@@ -127,67 +132,71 @@ inline void distance_row(const RegressionInputs& in, int width, int height, int 
         }
         return d * scale;
     };
-    const int x_lo = std::clamp(-dx, 0, width), x_hi = std::clamp(width - dx, 0, width);
-    for (int x = 0; x < x_lo; ++x)
-        out[x] = pixel(x, std::clamp(x + dx, 0, width - 1));
-    // The interior, where q = p + dx needs no clamp: one vectorisable loop.
+    // [x_lo, x_hi): where q = p + dx lies in the image and needs no clamp.
+    const int x_lo = std::clamp(-dx, xa, xb), x_hi = std::clamp(width - dx, x_lo, xb);
+    for (int x = xa; x < x_lo; ++x)
+        out[x - xa] = pixel(x, std::clamp(x + dx, 0, width - 1));
     {
-        const float* __restrict u[3]  = {in.weight_source.c[0] + row,
-                                         in.weight_source.c[1] + row,
-                                         in.weight_source.c[2] + row};
-        const float* __restrict uq[3] = {in.weight_source.c[0] + qrow + dx,
-                                         in.weight_source.c[1] + qrow + dx,
-                                         in.weight_source.c[2] + qrow + dx};
-        const float* __restrict v[3]  = {in.variance.c[0] + row, in.variance.c[1] + row,
-                                         in.variance.c[2] + row};
-        const float* __restrict vq[3] = {in.variance.c[0] + qrow + dx,
-                                         in.variance.c[1] + qrow + dx,
-                                         in.variance.c[2] + qrow + dx};
-        for (int x = x_lo; x < x_hi; ++x) {
+        // Both p and q indices stay inside the planes: q = p + dx >= 0 here.
+        const size_t p = row + size_t(x_lo), q = qrow + size_t(x_lo + dx);
+        const float* __restrict u[3]  = {in.weight_source.c[0] + p,
+                                         in.weight_source.c[1] + p,
+                                         in.weight_source.c[2] + p};
+        const float* __restrict uq[3] = {in.weight_source.c[0] + q,
+                                         in.weight_source.c[1] + q,
+                                         in.weight_source.c[2] + q};
+        const float* __restrict v[3]  = {in.variance.c[0] + p, in.variance.c[1] + p,
+                                         in.variance.c[2] + p};
+        const float* __restrict vq[3] = {in.variance.c[0] + q, in.variance.c[1] + q,
+                                         in.variance.c[2] + q};
+        float* __restrict o           = out + (x_lo - xa);
+        for (int i = 0, n = x_hi - x_lo; i < n; ++i) {
             float d = 0;
             for (int c = 0; c < 3; ++c) {
-                const float du = u[c][x] - uq[c][x];
-                d += (du * du - (v[c][x] + std::min(v[c][x], vq[c][x]))) /
-                     (1e-10f + (v[c][x] + vq[c][x]) * k2);
+                const float du = u[c][i] - uq[c][i];
+                d += (du * du - (v[c][i] + std::min(v[c][i], vq[c][i]))) /
+                     (1e-10f + (v[c][i] + vq[c][i]) * k2);
             }
-            out[x] = d * scale;
+            o[i] = d * scale;
         }
     }
-    for (int x = std::max(x_hi, x_lo); x < width; ++x)
-        out[x] = pixel(x, std::clamp(x + dx, 0, width - 1));
+    for (int x = x_hi; x < xb; ++x)
+        out[x - xa] = pixel(x, std::clamp(x + dx, 0, width - 1));
 }
 
-/// Adds w * x_i x_j and w * x_i y of one row's pixels [x_lo, x_hi) at one
-/// offset into their sums, for each channel: the hot loop. Each sum is one
-/// loop over contiguous x, which vectorises (one fused loop over all the
+/// Adds w * x_i x_j and w * x_i y of the pixels [x_lo, x_hi) of row y at one
+/// offset into their sums, for each channel: the hot loop. weight[x - x0] and
+/// row_sums[(c * nsums + e) * stride + x - x0] belong to pixel x. Each sum is
+/// one loop over contiguous x, which vectorises (one fused loop over all the
 /// sums measured 1.7x slower: GCC does not vectorise it).
 inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx, int dy,
-                           int x_lo, int x_hi, const float* __restrict weight,
-                           float* __restrict row_sums, float* __restrict scratch)
+                           int x0, int x_lo, int x_hi, size_t stride,
+                           const float* __restrict weight, float* __restrict row_sums,
+                           float* __restrict scratch)
 {
     const int guides = int(in.guides.size());
     const int nsums  = detail::num_sums(guides);
-    const size_t p0  = size_t(y) * width;
-    const size_t q0  = p0 + ptrdiff_t(dy) * width + dx;
+    const size_t p0  = size_t(y) * width + size_t(x_lo);
+    const size_t q0  = size_t(y + dy) * width + size_t(x_lo + dx); // inside: checked
     const int n      = x_hi - x_lo;
     for (int c = 0; c < 3; ++c) {
         // Scratch rows: the guide differences.
         float* __restrict dg[detail::kMaxGuides];
         for (int j = 0; j < guides; ++j) {
-            dg[j]                      = scratch + size_t(j) * width;
-            const float* __restrict gq = in.guides[size_t(j)].c[c] + q0 + x_lo;
-            const float* __restrict gp = in.guides[size_t(j)].c[c] + p0 + x_lo;
+            dg[j]                      = scratch + size_t(j) * stride;
+            const float* __restrict gq = in.guides[size_t(j)].c[c] + q0;
+            const float* __restrict gp = in.guides[size_t(j)].c[c] + p0;
             for (int i = 0; i < n; ++i)
                 dg[j][i] = gq[i] - gp[i];
         }
-        const float* __restrict yq = in.target.c[c] + q0 + x_lo;
-        const float* __restrict w  = weight + x_lo;
-        float* __restrict acc      = row_sums + size_t(c) * nsums * width + x_lo;
+        const float* __restrict yq = in.target.c[c] + q0;
+        const float* __restrict w  = weight + (x_lo - x0);
+        float* __restrict acc      = row_sums + size_t(c) * nsums * stride + (x_lo - x0);
         // Entry order as solve_intercept reads it: (0,0), (0,1).., (1,1).., then x_i y.
         int e = 0;
         for (int a = 0; a <= guides; ++a)
             for (int b = a; b <= guides; ++b, ++e) {
-                float* __restrict out = acc + size_t(e) * width;
+                float* __restrict out = acc + size_t(e) * stride;
                 if (a == 0 && b == 0)
                     for (int i = 0; i < n; ++i)
                         out[i] += w[i];
@@ -199,7 +208,7 @@ inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx,
                         out[i] += w[i] * dg[a - 1][i] * dg[b - 1][i];
             }
         for (int a = 0; a <= guides; ++a, ++e) {
-            float* __restrict out = acc + size_t(e) * width;
+            float* __restrict out = acc + size_t(e) * stride;
             if (a == 0)
                 for (int i = 0; i < n; ++i)
                     out[i] += w[i] * yq[i];
@@ -210,75 +219,81 @@ inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx,
     }
 }
 
-/// out(p) for the rows [y0, y1): the regression estimate at every pixel.
-/// `out` is planar RGB of the whole image.
-inline void cross_regression_band(const RegressionInputs& in, int width, int height,
-                                  int y0, int y1, const CrossRegressionSettings& s,
+/// out(p) for the pixels of `tile`: the regression estimate at every pixel.
+/// `out` is planar RGB of the whole image. A tile's sums are rows x columns x
+/// 27 floats, which is what has to stay in cache while every offset of the
+/// window passes over them.
+inline void cross_regression_tile(const RegressionInputs& in, int width, int height,
+                                  const Tile& tile, const CrossRegressionSettings& s,
                                   Planes3& out)
 {
     using namespace detail;
     const int r = s.radius, f = s.patch_radius;
     const int guides = int(in.guides.size());
     const int nsums  = num_sums(guides);
-    const int rows   = y1 - y0;
-    // Distance rows cover the band and the patch's reach above and below it.
-    const int d0 = std::max(0, y0 - f), d1 = std::min(height, y1 + f);
-    const int drows     = d1 - d0;
-    const size_t padded = size_t(width) + kLanes; // whole vectors at the row's end
+    const int rows = tile.y1 - tile.y0, cols = tile.x1 - tile.x0;
+    // Distances cover the tile and the patch's reach around it.
+    const int d0 = std::max(0, tile.y0 - f), d1 = std::min(height, tile.y1 + f);
+    const int xa = std::max(0, tile.x0 - f), xb = std::min(width, tile.x1 + f);
+    const int drows = d1 - d0, dcols = xb - xa;
+    const size_t stride = size_t(cols) + kLanes; // whole vectors at a row's end
     // Raw distance rows with f zeros on either side, for box_row.
-    const size_t raw_stride = size_t(width) + 2 * size_t(f);
+    const size_t raw_stride = size_t(dcols) + 2 * size_t(f);
     std::vector<float> raw(size_t(drows) * raw_stride, 0.0f),
-        horizontal(size_t(drows) * padded, 0.0f);
-    std::vector<float> distance(padded, 0.0f), weight(padded, 0.0f);
-    std::vector<float> scratch(size_t(std::max(1, guides)) * width);
-    std::vector<float> inv_count(static_cast<size_t>(width));
-    for (int x = 0; x < width; ++x)
-        inv_count[size_t(x)] =
+        horizontal(size_t(drows) * size_t(dcols), 0.0f);
+    std::vector<float> distance(stride, 0.0f), weight(stride, 0.0f);
+    std::vector<float> scratch(size_t(std::max(1, guides)) * stride);
+    std::vector<float> inv_count(static_cast<size_t>(dcols));
+    for (int x = xa; x < xb; ++x)
+        inv_count[size_t(x - xa)] =
             1.0f / float(std::min(width - 1, x + f) - std::max(0, x - f) + 1);
-    // Per band row, channel and entry, a row of sums.
-    std::vector<float> sums(size_t(rows) * 3 * nsums * width, 0.0f);
+    // Per tile row, channel and entry, a row of sums.
+    std::vector<float> sums(size_t(rows) * 3 * nsums * stride, 0.0f);
     const float k2 = s.k * s.k;
 
     for (int dy = -r; dy <= r; ++dy)
         for (int dx = -r; dx <= r; ++dx) {
             for (int y = d0; y < d1; ++y) {
                 float* row = &raw[size_t(y - d0) * raw_stride];
-                distance_row(in, width, height, y, dx, dy, k2, row + f);
-                box_row(row, width, f, inv_count.data(),
-                        &horizontal[size_t(y - d0) * padded]);
+                distance_row(in, width, height, y, xa, xb, dx, dy, k2, row + f);
+                box_row(row, dcols, f, inv_count.data(),
+                        &horizontal[size_t(y - d0) * size_t(dcols)]);
             }
-            const int x_lo = std::max(0, -dx), x_hi = std::min(width, width - dx);
+            const int x_lo = std::max(tile.x0, -dx), x_hi = std::min(tile.x1, width - dx);
             if (x_lo >= x_hi) continue;
-            for (int y = y0; y < y1; ++y) {
+            for (int y = tile.y0; y < tile.y1; ++y) {
                 const int qy = y + dy;
                 if (qy < 0 || qy >= height) continue;
                 // The vertical box mean of the patch distances, then the weights.
                 const int lo = std::max(d0, y - f), hi = std::min(d1 - 1, y + f);
                 std::fill(distance.begin(), distance.end(), 0.0f);
                 for (int yy = lo; yy <= hi; ++yy) {
-                    const float* __restrict h = &horizontal[size_t(yy - d0) * padded];
-                    float* __restrict d       = distance.data();
-                    for (int x = 0; x < width; ++x)
+                    const float* __restrict h =
+                        &horizontal[size_t(yy - d0) * size_t(dcols) +
+                                    size_t(tile.x0 - xa)];
+                    float* __restrict d = distance.data();
+                    for (int x = 0; x < cols; ++x)
                         d[x] += h[x];
                 }
                 const vfloat scale(-float(M_LOG2E) / float(hi - lo + 1));
-                for (int x = 0; x < width; x += kLanes) {
+                for (int x = 0; x < cols; x += kLanes) {
                     const vfloat d(&distance[size_t(x)]);
                     weight_exp2(OIIO::simd::min(d * scale, vfloat::Zero()))
                         .store(&weight[size_t(x)]);
                 }
-                accumulate_row(in, width, y, dx, dy, x_lo, x_hi, weight.data(),
-                               &sums[size_t(y - y0) * 3 * nsums * width], scratch.data());
+                accumulate_row(
+                    in, width, y, dx, dy, tile.x0, x_lo, x_hi, stride, weight.data(),
+                    &sums[size_t(y - tile.y0) * 3 * nsums * stride], scratch.data());
             }
         }
     float entries[num_sums(kMaxGuides)];
-    for (int y = y0; y < y1; ++y)
+    for (int y = tile.y0; y < tile.y1; ++y)
         for (int c = 0; c < 3; ++c) {
-            const float* row_sums = &sums[(size_t(y - y0) * 3 + c) * nsums * width];
-            for (int x = 0; x < width; ++x) {
+            const float* row_sums = &sums[(size_t(y - tile.y0) * 3 + c) * nsums * stride];
+            for (int x = 0; x < cols; ++x) {
                 for (int e = 0; e < nsums; ++e)
-                    entries[e] = row_sums[size_t(e) * width + x];
-                out.c[c][size_t(y) * width + x] =
+                    entries[e] = row_sums[size_t(e) * stride + size_t(x)];
+                out.c[c][size_t(y) * width + size_t(tile.x0 + x)] =
                     solve_intercept(entries, guides, s.ridge);
             }
         }

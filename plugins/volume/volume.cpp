@@ -89,10 +89,23 @@ private:
     std::atomic<bool> stop_{false}; // read by every worker without the lock
 };
 
-// Taller bands share more of the patch's distance rows (2 x 3 above and
-// below each band); a band's sums are 32 rows x 27 x the width in floats
-// (1.4 MB at 400 pixels wide).
-constexpr int kBandRows = 32;
+// The work is split into tiles of 32 x 128 pixels: their sums (27 floats a
+// pixel, 442 kB) stay in the L2 cache while every window offset passes over
+// them, and the patch's reach around a tile (3 pixels each side) costs 5-20 %
+// more distances. Whole-width bands of 32 rows were 1.2x slower per pixel at
+// 800^2 than at 400^2.
+constexpr int kTileRows = 32, kTileCols = 128;
+
+/// The tiles of a width x height image, row by row.
+std::vector<Tile> tiles_of(int width, int height)
+{
+    std::vector<Tile> tiles;
+    for (int y = 0; y < height; y += kTileRows)
+        for (int x = 0; x < width; x += kTileCols)
+            tiles.push_back(
+                {x, std::min(width, x + kTileCols), y, std::min(height, y + kTileRows)});
+    return tiles;
+}
 // The error estimate of one pixel is noise with a little bias in it: it is
 // averaged over 25x25 pixels before the choice, and the choice over 13x13.
 // (Measured on Cloud and Smoke, 160^2: 9x9 and 5x5 chose worse on Cloud at
@@ -185,20 +198,20 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
         {half_a.view(), half_b.view(), half_variance.view(), guides},
         {half_b.view(), half_a.view(), half_variance.view(), guides},
     };
-    const int bands = (h + kBandRows - 1) / kBandRows;
-    const int ncand = int(radii.size());
+    const std::vector<Tile> tiles = tiles_of(w, h);
+    const int ntiles              = int(tiles.size());
+    const int ncand               = int(radii.size());
     std::vector<std::array<Planes3, 2>> estimate(static_cast<size_t>(ncand));
     for (auto& e : estimate)
         e = {Planes3(w, h, 0), Planes3(w, h, 0)};
     for_each_index(
-        ncand * 2 * bands, job->nthreads,
+        ncand * 2 * ntiles, job->nthreads,
         [&](int task) {
             if (progress.stopped()) return;
-            const int cand = task / (2 * bands), half = task / bands % 2;
-            const int y0              = (task % bands) * kBandRows;
+            const int cand = task / (2 * ntiles), half = task / ntiles % 2;
             CrossRegressionSettings s = settings;
             s.radius                  = radii[size_t(cand)];
-            cross_regression_band(inputs[half], w, h, y0, std::min(h, y0 + kBandRows), s,
+            cross_regression_tile(inputs[half], w, h, tiles[size_t(task % ntiles)], s,
                                   estimate[size_t(cand)][size_t(half)]);
             progress.advance();
         },
@@ -229,8 +242,8 @@ int run(const gkd_filter_job* job)
         const int small        = std::max(1, (3 * settings.radius + 2) / 5);
         if (job->params[kSelect] != 0 && small < settings.radius)
             radii.insert(radii.begin(), small);
-        const int bands = (job->height + kBandRows - 1) / kBandRows;
-        Progress progress(job, 2 * 2 * int(radii.size()) * bands);
+        const int ntiles = int(tiles_of(job->width, job->height).size());
+        Progress progress(job, 2 * 2 * int(radii.size()) * ntiles);
         if (!filter_light(job, kDirectA, kDirectB, kDirectVariance,
                           output_pixels(job, kDirect), settings, radii, progress) ||
             !filter_light(job, kIndirectA, kIndirectB, kIndirectVariance,

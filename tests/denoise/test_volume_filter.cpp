@@ -229,13 +229,14 @@ struct Case {
 // window. Radius 8 (the default): a 17x17 window, as tall as the image.
 // 6x17 with radius 5: an image narrower than the 11x11 window and the 7x7
 // patch. 23x4 with radius 2: fewer rows than a band of the plugin. 9x41:
-// taller than a band (8 or 32 rows), so that band edges fall inside it.
+// taller than a tile (32 rows), so that tile edges fall inside it. 140x9:
+// wider than a tile (128 columns).
 // Zero variance, as where every sample of a pixel agreed (the environment
 // seen straight through thin medium): two such pixels that differ are
 // infinitely far apart, per-pixel distances of ~1e9 next to ones of ~1,
 // which a running sum of the distances along a row would not survive.
 const Case kCases[] = {{23, 17, 1, 0}, {23, 17, 3, 0}, {23, 17, 8, 0}, {6, 17, 5, 0},
-                       {23, 4, 2, 0},  {9, 41, 4, 0},  {23, 17, 3, 4}};
+                       {23, 4, 2, 0},  {9, 41, 4, 0},  {23, 17, 3, 4}, {140, 9, 3, 0}};
 
 // The plugin sums the normal equations in float over at most 391 window
 // terms (the whole 23x17 image), computes the patch distances in float and
