@@ -6,7 +6,6 @@
 
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/strutil.h>
-#include <OpenImageIO/sysutil.h>
 #include <OpenImageIO/timer.h>
 
 #include "cli/commands.h"

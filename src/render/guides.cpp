@@ -40,7 +40,7 @@ CoarseGrid make_grid(const Box3& box, int cells_on_longest_axis)
 }
 
 /// Trilinear interpolation of the `stride` interleaved values per cell at world
-/// point p, clamped to the edge cells; adds weight * value into out.
+/// point p, clamped to the edge cells, into out[0, stride).
 void trilinear(const CoarseGrid& g, const std::vector<float>& values, int stride,
                const Vec3& p, float* out)
 {
