@@ -256,6 +256,10 @@ int Session::run()
         std::fputs(help_text().c_str(), stdout);
         return 0;
     }
+    if (const std::string problem = isa_cap_problem(); !problem.empty()) {
+        std::fprintf(stderr, "gkdenoise: error: %s\n", problem.c_str());
+        return 1;
+    }
     std::vector<std::vector<std::string>> frames;
     if (!frame_list(frames) || !check_outputs_writable(frames)) return 1;
     for (size_t f = 0; f < frames.size(); ++f) {

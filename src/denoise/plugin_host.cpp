@@ -301,6 +301,18 @@ std::string check_tables(const std::vector<gkd_param_desc>& params,
 
 } // namespace
 
+std::string isa_cap_problem()
+{
+    const char* cap = std::getenv("GKDENOISE_ISA");
+    if (!cap || !*cap) return "";
+    const std::vector<std::string> levels = {"x86-64", "x86-64-v2", "x86-64-v3",
+                                             "x86-64-v4"};
+    if (std::find(levels.begin(), levels.end(), cap) != levels.end()) return "";
+    return "GKDENOISE_ISA='" + std::string(cap) + "' is not an ISA level" +
+           did_you_mean(OIIO::Strutil::lower(cap), levels) + " (" + join(levels, ", ") +
+           "; unset it to load the best build this CPU runs)";
+}
+
 FilterPlugin::~FilterPlugin()
 {
     if (handle_) dlclose(handle_);

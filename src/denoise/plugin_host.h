@@ -74,6 +74,11 @@ private:
     std::string name_, path_;
 };
 
+/// "" when $GKDENOISE_ISA is unset or names an ISA level (x86-64, x86-64-v2,
+/// x86-64-v3, x86-64-v4); otherwise what is wrong with it, so that a typo
+/// or "native" is refused rather than silently loading the baseline build.
+std::string isa_cap_problem();
+
 /// All plugins found on the search path, loaded lazily by name.
 class PluginRegistry {
 public:

@@ -129,6 +129,23 @@ TEST_CASE("a denoised file has the filtered layer and names its filter", "[binar
     CHECK(result.spec().full_width == 16);
 }
 
+TEST_CASE("an unknown GKDENOISE_ISA is refused, not read as the baseline", "[binary]")
+{
+    std::string in  = render_file("isa.exr", {24, 20, 1.0f});
+    std::string out = test::scratch("isa_out.exr");
+    for (const char* cap : {"native", "X86-64-V3"}) {
+        test::RunResult r = test::gkdenoise("--list-filters " + in + " -o " + out,
+                                            std::string("GKDENOISE_ISA=") + cap);
+        INFO(r.output);
+        CHECK(r.status != 0);
+        CHECK_THAT(r.output, Catch::Contains(std::string("GKDENOISE_ISA='") + cap +
+                                             "' is not an ISA level"));
+        CHECK_FALSE(test::file_exists(out));
+    }
+    test::RunResult ok = test::gkdenoise("--list-filters", "GKDENOISE_ISA=x86-64-v3");
+    CHECK(ok.status == 0);
+}
+
 TEST_CASE("without filter=, an input lacking the volume filter's layers gets gradient",
           "[binary]")
 {

@@ -104,10 +104,11 @@ RunResult run(const std::string& command_line)
     return result;
 }
 
-RunResult gkdenoise(const std::string& arguments)
+RunResult gkdenoise(const std::string& arguments, const std::string& env)
 {
-    // -q keeps progress bars out; the environment must not pick the config.
-    return run(std::string("env -u OCIO ") + GK_GKDENOISE_BIN + " " + arguments);
+    // The environment must not pick the config.
+    return run(std::string("env -u OCIO ") + env + " " + GK_GKDENOISE_BIN + " " +
+               arguments);
 }
 
 std::string shipped_ocio_config()

@@ -38,8 +38,9 @@ struct RunResult {
 /// Runs a shell command line, capturing its output and exit code.
 RunResult run(const std::string& command_line);
 
-/// Runs build/bin/gkdenoise with `arguments` (shell syntax).
-RunResult gkdenoise(const std::string& arguments);
+/// Runs build/bin/gkdenoise with `arguments` (shell syntax), with the
+/// environment assignments `env` (e.g. "GKDENOISE_ISA=x86-64") added.
+RunResult gkdenoise(const std::string& arguments, const std::string& env = "");
 
 /// The path of the shipped OCIO config in the source tree.
 std::string shipped_ocio_config();
