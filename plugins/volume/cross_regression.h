@@ -299,4 +299,49 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
         }
 }
 
+/// Copies rows [r0, r1) x columns [c0, c1) of three planes of a width-wide
+/// image into `out` (its own planes, (c1 - c0) wide).
+inline Planes3View copy_region(const Planes3View& in, int width, int r0, int r1, int c0,
+                               int c1, std::vector<float>& storage)
+{
+    const size_t w = size_t(c1 - c0), n = w * size_t(r1 - r0);
+    storage.resize(3 * n);
+    for (int c = 0; c < 3; ++c)
+        for (int y = r0; y < r1; ++y)
+            std::copy_n(in.c[c] + size_t(y) * width + c0, w,
+                        storage.data() + c * n + size_t(y - r0) * w);
+    return {{storage.data(), storage.data() + n, storage.data() + 2 * n}};
+}
+
+/// cross_regression_tile on a compact copy of what the tile reads: the tile
+/// and the window's and patch's reach around it (clipped to the image, so the
+/// borders are the image's). Rows of a 4K image are 16 kB apart, and the
+/// window's 27 rows of 15 planes touch more pages than the TLB holds: per
+/// pixel, 4096^2 cost 1.4x of 400^2 reading the image in place.
+inline void cross_regression_tile_compact(const RegressionInputs& in, int width,
+                                          int height, const Tile& tile,
+                                          const CrossRegressionSettings& s, Planes3& out)
+{
+    const int reach = s.radius + s.patch_radius;
+    const int r0 = std::max(0, tile.y0 - reach), r1 = std::min(height, tile.y1 + reach);
+    const int c0 = std::max(0, tile.x0 - reach), c1 = std::min(width, tile.x1 + reach);
+    const int w = c1 - c0, h = r1 - r0;
+    std::vector<float> storage[3 + detail::kMaxGuides];
+    RegressionInputs local{
+        copy_region(in.target, width, r0, r1, c0, c1, storage[0]),
+        copy_region(in.weight_source, width, r0, r1, c0, c1, storage[1]),
+        copy_region(in.variance, width, r0, r1, c0, c1, storage[2]),
+        {}};
+    for (size_t j = 0; j < in.guides.size(); ++j)
+        local.guides.push_back(
+            copy_region(in.guides[j], width, r0, r1, c0, c1, storage[3 + j]));
+    Planes3 local_out(w, h, 0);
+    const Tile local_tile{tile.x0 - c0, tile.x1 - c0, tile.y0 - r0, tile.y1 - r0};
+    cross_regression_tile(local, w, h, local_tile, s, local_out);
+    for (int c = 0; c < 3; ++c)
+        for (int y = tile.y0; y < tile.y1; ++y)
+            std::copy_n(&local_out.c[c][size_t(y - r0) * w + size_t(tile.x0 - c0)],
+                        tile.x1 - tile.x0, &out.c[c][size_t(y) * width + tile.x0]);
+}
+
 } // namespace gkf

@@ -211,8 +211,9 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
             const int cand = task / (2 * ntiles), half = task / ntiles % 2;
             CrossRegressionSettings s = settings;
             s.radius                  = radii[size_t(cand)];
-            cross_regression_tile(inputs[half], w, h, tiles[size_t(task % ntiles)], s,
-                                  estimate[size_t(cand)][size_t(half)]);
+            cross_regression_tile_compact(inputs[half], w, h,
+                                          tiles[size_t(task % ntiles)], s,
+                                          estimate[size_t(cand)][size_t(half)]);
             progress.advance();
         },
         1);
