@@ -113,26 +113,27 @@ std::vector<Tile> tiles_of(int width, int height)
 constexpr int kErrorRadius  = 12;
 constexpr int kChoiceRadius = 6;
 
+/// Box mean of radius r along `lines` lines of `length` values each: value i
+/// of line l is at l * across + i * along. Clipped at the ends of a line.
+void box_lines(const std::vector<float>& in, std::vector<float>& out, int lines,
+               int length, size_t across, size_t along, int r)
+{
+    for (int l = 0; l < lines; ++l)
+        for (int i = 0; i < length; ++i) {
+            float s      = 0;
+            const int lo = std::max(0, i - r), hi = std::min(length - 1, i + r);
+            for (int k = lo; k <= hi; ++k)
+                s += in[size_t(l) * across + size_t(k) * along];
+            out[size_t(l) * across + size_t(i) * along] = s / float(hi - lo + 1);
+        }
+}
+
 /// Separable box mean of radius r over a w x h plane, clipped at the borders.
 std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
 {
     std::vector<float> tmp(in.size()), out(in.size());
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            float s      = 0;
-            const int lo = std::max(0, x - r), hi = std::min(w - 1, x + r);
-            for (int k = lo; k <= hi; ++k)
-                s += in[size_t(y) * w + k];
-            tmp[size_t(y) * w + x] = s / float(hi - lo + 1);
-        }
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            float s      = 0;
-            const int lo = std::max(0, y - r), hi = std::min(h - 1, y + r);
-            for (int k = lo; k <= hi; ++k)
-                s += tmp[size_t(k) * w + x];
-            out[size_t(y) * w + x] = s / float(hi - lo + 1);
-        }
+    box_lines(in, tmp, h, w, size_t(w), 1, r);  // along each row
+    box_lines(tmp, out, w, h, 1, size_t(w), r); // along each column
     return out;
 }
 
