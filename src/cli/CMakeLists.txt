@@ -1,6 +1,6 @@
 # The gkdenoise command-line stack machine as a library, so tests can drive it
 # without a process; src/tools/gkdenoise.cpp is a thin main over it.
-add_library(gk_cli STATIC command_line.cpp commands.cpp frames.cpp session.cpp)
+add_library(gk_cli STATIC command_line.cpp commands.cpp session.cpp)
 target_link_libraries(gk_cli PUBLIC gk_denoise gk_common OpenImageIO::OpenImageIO)
 
 # The build tree mirrors an install (bin/, lib/, share/), so build/bin/gkdenoise

@@ -11,8 +11,8 @@
 #include <OpenImageIO/timer.h>
 
 #include "cli/commands.h"
-#include "cli/frames.h"
 #include "common/atomic_output.h"
+#include "common/frames.h"
 #include "common/image_check.h"
 #include "common/spelling.h"
 

@@ -44,6 +44,14 @@ const std::vector<AovLayer>& aov_layers()
          "noise-free multiple-scattering approximation of the indirect layer"},
         {Aov::optical_depth, "optical_depth", {"Y"}, false, false, true,
          "optical depth through the medium along the camera ray"},
+        {Aov::position, "position", {"X", "Y", "Z"}, false, false, false,
+         "world position of the surface (shots)", true},
+        {Aov::motion_prev, "motion_prev", {"X", "Y"}, false, false, false,
+         "pixels from here to where the surface point is in the previous frame (shots)",
+         true},
+        {Aov::motion_next, "motion_next", {"X", "Y"}, false, false, false,
+         "pixels from here to where the surface point is in the next frame (shots)",
+         true},
     };
     // clang-format on
     return layers;
@@ -66,8 +74,8 @@ std::string aov_channel_name(Aov id, int channel, const std::string& prefix)
 
 bool aov_noise_free(Aov id)
 {
-    return aov_layer(id).guide || id == Aov::mask || id == Aov::gradient ||
-           id == Aov::depth;
+    return aov_layer(id).guide || aov_layer(id).motion || id == Aov::mask ||
+           id == Aov::gradient || id == Aov::depth;
 }
 
 } // namespace gk

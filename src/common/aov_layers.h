@@ -27,6 +27,9 @@ enum class Aov {
     guide_direct,
     guide_indirect,
     optical_depth,
+    position,
+    motion_prev,
+    motion_next,
     count
 };
 
@@ -38,6 +41,7 @@ struct AovLayer {
     bool deep;   // also written (per deep sample) to the deep file
     bool guide;  // a noise-free guide (render/guides.h), which a render may skip
     const char* summary;
+    bool motion = false; // written for the frames of a shot (gkrender --frames)
 };
 
 /// Every layer, in file order.
@@ -56,8 +60,8 @@ inline int aov_channel_count(Aov id)
 /// ("ViewLayer"), "prefix.layer.channel".
 std::string aov_channel_name(Aov id, int channel, const std::string& prefix = "");
 
-/// The layers without Monte Carlo noise: the guides, and the mask, gradient
-/// and depth of the deterministic surface probe (gkrender --guides-only).
+/// The layers without Monte Carlo noise: the guides, and the mask, gradient,
+/// depth and motion of the deterministic surface probe (gkrender --guides-only).
 bool aov_noise_free(Aov id);
 
 } // namespace gk

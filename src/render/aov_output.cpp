@@ -22,6 +22,7 @@ void add_metadata(ImageSpec& spec, const OutputMetadata& meta)
     spec.attribute("gkrender:seed", std::to_string(meta.seed));
     spec.attribute("gkrender:render_time", float(meta.render_seconds));
     spec.attribute("gkrender:background", meta.transparent ? "transparent" : "visible");
+    if (meta.frame >= 0) spec.attribute("gkrender:frame", meta.frame);
 }
 
 bool write_image_file(const std::string& path, const ImageSpec& spec, const float* pixels,
@@ -48,7 +49,7 @@ bool write_flat_exr(const Film& film, const std::string& path, const OutputMetad
     spec.channelnames.clear();
     std::vector<const AovLayer*> layers;
     for (const AovLayer& layer : aov_layers())
-        if ((options.guides || !layer.guide) &&
+        if ((options.guides || !layer.guide) && (options.motion || !layer.motion) &&
             (!options.noise_free_only || aov_noise_free(layer.id)))
             layers.push_back(&layer);
     for (const AovLayer* layer_ptr : layers)

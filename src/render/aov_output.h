@@ -15,6 +15,7 @@ struct OutputMetadata {
     uint64_t seed         = 0;
     double render_seconds = 0;
     bool transparent      = false;
+    int frame             = -1; // of a shot; -1 for a still
 };
 
 struct FlatOutputOptions {
@@ -22,6 +23,7 @@ struct FlatOutputOptions {
     std::string compression = "zip";
     bool guides             = true;  // false: the film has none (RenderOptions::guides)
     bool noise_free_only    = false; // only aov_noise_free layers (--guides-only)
+    bool motion             = false; // the motion layers (a frame of a shot)
     std::string layer_prefix;        // "ViewLayer": channels "ViewLayer.mask.Y"...
 };
 

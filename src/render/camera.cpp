@@ -34,4 +34,14 @@ Ray PerspectiveCamera::generate_ray(float x, float y) const
     return Ray{position_, (forward_ + right_ * sx + up_ * sy).normalized()};
 }
 
+bool PerspectiveCamera::project_direction(const Vec3& d, float& x, float& y) const
+{
+    const float z = d ^ forward_;
+    if (!(z > 0)) return false;
+    const float sx = (d ^ right_) / z, sy = (d ^ up_) / z;
+    x = 0.5f * (sx / tan_half_fov_ * fov_axis_pixels_ + width_);
+    y = 0.5f * (height_ - sy / tan_half_fov_ * fov_axis_pixels_);
+    return true;
+}
+
 } // namespace gk

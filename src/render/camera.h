@@ -26,6 +26,14 @@ public:
     /// Primary ray through raster position (x, y), in pixels from the top-left
     /// corner of the image (pixel centres at half-integers).
     Ray generate_ray(float x, float y) const;
+    /// Where `p` (world space) appears: raster (x, y) as generate_ray takes
+    /// them; false when `p` is not in front of the camera.
+    bool project(const Vec3& p, float& x, float& y) const
+    {
+        return project_direction(p - position_, x, y);
+    }
+    /// Where a point at infinity along `d` appears.
+    bool project_direction(const Vec3& d, float& x, float& y) const;
     int width() const { return width_; }
     int height() const { return height_; }
 

@@ -151,39 +151,14 @@ void sweep(const CoarseGrid& g, const Vec3& w, const Visit& visit)
     }
 }
 
-/// A light as the guides see it: a direction of travel and the irradiance
-/// it brings. The environment becomes six of these, one per cube face.
-struct GuideLight {
-    Vec3 direction; // unit: the way the light travels
-    RGB irradiance;
-};
-
-std::vector<GuideLight> guide_lights(const Lights& lights)
+/// Every light as parallel beams: the environment becomes six, one per cube
+/// face (lights/light.h).
+std::vector<LightDirection> guide_lights(const Lights& lights)
 {
-    std::vector<GuideLight> out;
-    for (const DirectionalLight& d : lights.directional)
-        out.push_back({d.direction, d.irradiance});
-    if (!lights.environment.present) return out;
-    // The environment's radiance integrated over each cube face's solid angle,
-    // by a Fibonacci lattice of directions (deterministic, nearly uniform).
-    RGB face[6]               = {RGB(0), RGB(0), RGB(0), RGB(0), RGB(0), RGB(0)};
-    constexpr int kDirections = 4096;
-    const float golden        = kPi * (3 - std::sqrt(5.0f));
-    for (int i = 0; i < kDirections; ++i) {
-        const float z = 1 - (2 * i + 1) / float(kDirections);
-        const float r = std::sqrt(std::max(0.0f, 1 - z * z));
-        const Vec3 w(r * std::cos(golden * i), r * std::sin(golden * i), z);
-        int axis = 0;
-        for (int k = 1; k < 3; ++k)
-            if (std::abs(w[k]) > std::abs(w[axis])) axis = k;
-        face[2 * axis + (w[axis] < 0)] +=
-            lights.environment.eval(w) * (4 * kPi / kDirections);
-    }
-    for (int f = 0; f < 6; ++f) {
-        Vec3 towards(0);
-        towards[f / 2] = (f & 1) ? -1.0f : 1.0f;
-        out.push_back({-towards, face[f]}); // light from that face travels inwards
-    }
+    std::vector<LightDirection> out;
+    for (const auto& light : lights)
+        for (const LightDirection& d : light->as_directions())
+            out.push_back(d);
     return out;
 }
 
@@ -328,7 +303,7 @@ std::vector<RGB> multiple_scattering_fluence(const CoarseGrid& g,
 /// fluence RGB, interleaved so that one trilinear stencil reads them all.
 struct GuideField {
     CoarseGrid grid;
-    std::vector<GuideLight> lights;
+    std::vector<LightDirection> lights;
     std::vector<float> values;
     int stride() const { return int(lights.size()) + 3; }
 };
@@ -344,7 +319,7 @@ GuideField guide_field(const MediumT& medium, const Lights& lights,
     const std::vector<float> sigma = extinction_grid(medium, f.grid);
     std::vector<RGB> uncollided(n, RGB(0));
     std::vector<std::vector<float>> transmittance;
-    for (const GuideLight& l : f.lights) {
+    for (const LightDirection& l : f.lights) {
         transmittance.push_back(light_transmittance(f.grid, sigma, l.direction));
         for (size_t i = 0; i < n; ++i)
             uncollided[i] += l.irradiance * transmittance.back()[i];
@@ -420,8 +395,9 @@ PixelGuides trace_guides(const MediumT& medium, typename MediumT::Sampler& sampl
             return true;
         });
     }
-    if (background_visible && lights.environment.present)
-        out.direct += lights.environment.eval(ray.direction) * transmittance;
+    if (background_visible)
+        for (const auto& light : lights)
+            out.direct += light->escaped_radiance(ray.direction) * transmittance;
     return out;
 }
 

@@ -6,6 +6,8 @@
 #include <openvdb/tools/Prune.h>
 
 #include "common/spelling.h"
+#include "lights/directional_light.h"
+#include "lights/environment_light.h"
 #include "noise.h"
 
 namespace gk {
@@ -26,8 +28,10 @@ float smooth_min(float a, float b, float k)
 }
 
 /// Cumulus: merged puffs displaced by billowy fBm, with a flat base. The
-/// edge is crisp at the sunlit top and soft at the base.
-float cloud_density(const Vec3& p)
+/// edge is crisp at the sunlit top and soft at the base. `time` (0 for the
+/// still) advects the displacement through the puffs: the cloud's edge
+/// boils and drifts while its body stays.
+float cloud_density(const Vec3& p, float time = 0)
 {
     struct Puff {
         Vec3 c;
@@ -43,7 +47,11 @@ float cloud_density(const Vec3& p)
     for (const Puff& puff : puffs)
         d = smooth_min(d, (p - puff.c).length() - puff.r, 0.12f);
     if (d > 0.3f) return 0;
-    d += 0.18f * fbm(p * 2.6f, 3) + 0.05f * fbm(p * 9.0f + Vec3(3.1f), 3);
+    // Coarse billows drift with the wind; the fine ones also rise.
+    const Vec3 wind = Vec3(0.35f, 0.05f, 0.1f) * time;
+    const Vec3 rise = Vec3(0.2f, 0.45f, -0.1f) * time;
+    d += 0.18f * fbm((p - wind) * 2.6f, 3) +
+         0.05f * fbm((p - wind - rise) * 9.0f + Vec3(3.1f), 3);
     d                = std::max(d, -(p.y + 0.42f) * 1.5f); // flat base
     float edge_width = 0.22f - 0.2f * smoothstep(-0.4f, 0.35f, p.y);
     float density    = std::clamp(-d / edge_width, 0.0f, 1.0f);
@@ -98,10 +106,44 @@ openvdb::FloatGrid::Ptr voxelise(const std::function<float(const Vec3&)>& densit
 SceneDesc common_scene(const std::string& name)
 {
     SceneDesc desc;
-    desc.name = name;
-    desc.lights.directional.push_back(
-        {Vec3(-0.5f, -1.0f, -0.3f).normalized(), RGB(3.0f, 2.9f, 2.7f)});
-    desc.lights.environment = {RGB(0.25f, 0.3f, 0.4f), true};
+    desc.name   = name;
+    desc.lights = {std::make_shared<DirectionalLight>(Vec3(-0.5f, -1.0f, -0.3f),
+                                                      RGB(3.0f, 2.9f, 2.7f)),
+                   std::make_shared<EnvironmentLight>(RGB(0.25f, 0.3f, 0.4f))};
+    return desc;
+}
+
+/// The extent the built-in cloud is voxelised over.
+const Box3 kCloudExtent(Vec3(-1.0f, -0.5f, -0.6f), Vec3(1.0f, 0.75f, 0.6f));
+
+/// cloud-anim: the cloud evolving over 48 frames while the camera orbits it
+/// by 24 degrees, a key per frame so that the motion AOVs are exact.
+constexpr int kAnimFirstFrame = 1, kAnimLastFrame = 48;
+
+SceneDesc animated_cloud_scene(SceneDesc desc, int resolution)
+{
+    desc.name = "cloud-anim";
+    desc.render.frames =
+        std::to_string(kAnimFirstFrame) + "-" + std::to_string(kAnimLastFrame);
+    desc.grid_for_frame = [resolution](int frame) {
+        const float time =
+            float(frame - kAnimFirstFrame) / (kAnimLastFrame - kAnimFirstFrame);
+        return voxelise([time](const Vec3& p) { return cloud_density(p, time); },
+                        resolution, kCloudExtent);
+    };
+    const Vec3 start   = desc.camera.position - desc.camera.target;
+    const float radius = std::hypot(start.x, start.z);
+    for (int frame = kAnimFirstFrame; frame <= kAnimLastFrame; ++frame) {
+        const float angle = (-12.0f + 24.0f * float(frame - kAnimFirstFrame) /
+                                          (kAnimLastFrame - kAnimFirstFrame)) *
+                            kPi / 180.0f;
+        const Vec3 position = desc.camera.target + Vec3(radius * std::sin(angle), start.y,
+                                                        radius * std::cos(angle));
+        desc.camera_keys.position.add(frame, position);
+        desc.camera_keys.target.add(frame, desc.camera.target);
+        desc.camera_keys.up.add(frame, desc.camera.up);
+        desc.camera_keys.fov_degrees.add(frame, desc.camera.fov_degrees);
+    }
     return desc;
 }
 
@@ -109,26 +151,33 @@ SceneDesc common_scene(const std::string& name)
 
 std::vector<std::string> builtin_scene_names()
 {
-    return {"cloud", "smoke"};
+    return {"cloud", "smoke", "cloud-anim"};
 }
 
 openvdb::FloatGrid::Ptr make_builtin_grid(const std::string& name, int resolution)
 {
     openvdb::initialize();
-    if (name == "cloud")
-        return voxelise(cloud_density, resolution,
-                        Box3(Vec3(-1.0f, -0.5f, -0.6f), Vec3(1.0f, 0.75f, 0.6f)));
+    if (name == "cloud" || name == "cloud-anim")
+        return voxelise([](const Vec3& p) { return cloud_density(p); }, resolution,
+                        kCloudExtent);
     if (name == "smoke")
         return voxelise(smoke_density, resolution,
                         Box3(Vec3(-0.7f, -1.0f, -0.6f), Vec3(0.7f, 1.0f, 0.6f)));
-    throw SceneError("unknown built-in scene '" + name + "' (built-in: cloud, smoke)" +
+    throw SceneError("unknown built-in scene '" + name +
+                     "' (built-in: cloud, smoke, cloud-anim)" +
                      did_you_mean(name, builtin_scene_names()));
 }
 
-SceneDesc builtin_scene(const std::string& name)
+SceneDesc builtin_scene(const std::string& name, int resolution)
 {
+    if (name == "cloud-anim") {
+        SceneDesc still = builtin_scene("cloud", resolution);
+        // The still is frame 1; each frame voxelises its own grid.
+        still.medium.grid_data = nullptr;
+        return animated_cloud_scene(still, resolution);
+    }
     SceneDesc desc        = common_scene(name);
-    desc.medium.grid_data = make_builtin_grid(name);
+    desc.medium.grid_data = make_builtin_grid(name, resolution);
     desc.medium.grid      = "density";
     if (name == "cloud") {
         desc.medium.density_scale = 40;

@@ -1,5 +1,6 @@
 // The built-in scenes, generated procedurally with OpenVDB: a cumulus cloud
-// and a smoke plume. Both have smooth regions and strongly fluctuating
+// and a smoke plume, and cloud-anim, the cloud evolving under an orbiting
+// camera over 48 frames. Both have smooth regions and strongly fluctuating
 // contours, the structure the gradient kernel of the paper relies on.
 #pragma once
 
@@ -19,6 +20,8 @@ openvdb::FloatGrid::Ptr make_builtin_grid(const std::string& name, int resolutio
 
 /// The whole built-in scene: grid, camera, medium, lights and render settings.
 /// Throws SceneError for an unknown name.
-SceneDesc builtin_scene(const std::string& name);
+/// "cloud-anim" is a shot (SceneDesc::animated): each frame voxelises its own
+/// grid at `resolution`.
+SceneDesc builtin_scene(const std::string& name, int resolution = 128);
 
 } // namespace gk

@@ -85,7 +85,30 @@ struct PixelAccumulator {
         }
     }
 
+    /// The motion AOVs of one sample seen at raster (x, y).
+    void add_motion(const Scene& scene, const Ray& ray, const CameraSampleResult& s,
+                    float x, float y)
+    {
+        const Vec3 p = ray.at(s.surface_distance);
+        if (s.hit_surface) position_sum += p;
+        for (size_t n = 0; n < scene.neighbours.size(); ++n) {
+            const NeighbourFrame& then = scene.neighbours[n];
+            float tx, ty;
+            // A point of the medium moves with it; the sky stays at infinity.
+            const bool seen =
+                s.hit_surface ? then.camera.project(then.medium_motion.point(p), tx, ty)
+                              : then.camera.project_direction(ray.direction, tx, ty);
+            if (!seen) continue;
+            motion_sum[n][0] += tx - x;
+            motion_sum[n][1] += ty - y;
+            ++motion_count[n];
+        }
+    }
+
     ChannelSums beauty, direct, indirect;
+    Vec3 position_sum{0};
+    double motion_sum[2][2] = {};
+    int motion_count[2]     = {};
     int collided = 0, surface_hits = 0;
     Vec3 gradient_sum{0};
     double depth_sum = 0;
@@ -164,7 +187,13 @@ void store_pixel(const PixelAccumulator& acc, int spp, bool transparent, size_t 
         float len = acc.gradient_sum.length();
         film.set_rgb(Aov::gradient, pixel, len > 0 ? acc.gradient_sum / len : Vec3(0));
         film.at(Aov::depth, pixel)[0] = float(acc.depth_sum / acc.surface_hits);
+        film.set_rgb(Aov::position, pixel, acc.position_sum / float(acc.surface_hits));
     }
+    for (int n = 0; n < 2; ++n)
+        if (acc.motion_count[n] > 0)
+            for (int c = 0; c < 2; ++c)
+                film.at(n == 0 ? Aov::motion_prev : Aov::motion_next, pixel)[c] =
+                    float(acc.motion_sum[n][c] / acc.motion_count[n]);
 }
 
 template <typename MediumT>
@@ -184,13 +213,15 @@ void render_tile(const Scene& scene, const MediumT& medium,
             size_t pixel = film.index(x, y);
             PixelAccumulator acc(bins);
             for (int s = 0; s < spp; ++s) {
-                Rng rng = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
-                Ray ray = scene.camera.generate_ray(x + rng.uniform(), y + rng.uniform());
+                Rng rng        = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
+                const float sx = x + rng.uniform(), sy = y + rng.uniform();
+                Ray ray = scene.camera.generate_ray(sx, sy);
                 CameraSampleResult r;
                 if (options.noise_free_only)
                     integrator.probe_surface(ray, sampler, r);
                 else
                     r = integrator.trace(ray, sampler, rng);
+                if (!scene.neighbours.empty()) acc.add_motion(scene, ray, r, sx, sy);
                 int bin = -1;
                 if (bins > 0 && r.collided) {
                     float u = (r.first_collision - range.near) / (range.far - range.near);

@@ -11,7 +11,11 @@
 #include <OpenImageIO/strutil.h>
 #include <nlohmann/json.hpp>
 
+#include "common/frames.h"
 #include "common/spelling.h"
+#include "lights/directional_light.h"
+#include "lights/environment_light.h"
+#include "rng.h"
 
 namespace gk {
 
@@ -118,6 +122,32 @@ private:
     std::set<std::string> read_;
 };
 
+/// An array of keys, {"frame": F, ...} in increasing frames; `per_key` reads
+/// the rest of each key (docs/scene-format.md, "Animation").
+template <typename PerKey>
+void read_keys(const json& keys, const std::string& path, const std::string& file,
+               PerKey&& per_key)
+{
+    if (!keys.is_array() || keys.empty())
+        throw SceneError(format("{}: '{}': must be a non-empty array of keys like "
+                                "{{\"frame\": 1, ...}}",
+                                file, path));
+    double previous = -std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < keys.size(); ++k) {
+        const std::string key_path = format("{}[{}]", path, k);
+        ObjectReader r(keys[k], key_path, file);
+        if (!r.has("frame") || !r.at("frame").is_number())
+            r.fail(key_path + ".frame", "is required: the frame number of the key");
+        const double frame = r.at("frame").get<double>();
+        if (!std::isfinite(frame) || frame <= previous)
+            r.fail(key_path + ".frame",
+                   format("{} must come after the frame of the key before it",
+                          r.at("frame").dump()));
+        previous = frame;
+        per_key(r, frame);
+    }
+}
+
 /// {"matrix": 4 rows of 4 numbers, last row 0 0 0 1}, or any of
 /// "translate", "rotate" (degrees, XYZ Euler) and "scale" (a number or 3).
 Affine read_transform(const json& j, const std::string& path, const std::string& file)
@@ -180,30 +210,54 @@ FovAxis read_fov_axis(ObjectReader& r)
 
 /// A camera-to-world matrix (Blender's camera matrix_world): the camera
 /// looks down its local -Z with +Y up. Scale in it is ignored.
-void camera_from_matrix(const Affine& a, ObjectReader& r, CameraDesc& cam)
+void camera_from_matrix(const Affine& a, ObjectReader& r, const std::string& path,
+                        CameraDesc& cam)
 {
     const Vec3 back = a.column(2), up = a.column(1);
     if (back.length() == 0 || up.length() == 0 || (back % up).length() == 0)
-        r.fail("camera.matrix", "its Y and Z columns must be non-zero and not parallel");
+        r.fail(path, "its Y and Z columns must be non-zero and not parallel");
     cam.position = a.translation();
     cam.target   = cam.position - back.normalized();
     cam.up       = up.normalized();
 }
 
-void read_camera(const json& j, const std::string& file, CameraDesc& cam)
+/// Where the camera is and what it sees: a matrix or position/target/up, and
+/// the fov. Of the camera object, or of one of its keys.
+void read_camera_pose(ObjectReader& r, const std::string& path, const std::string& file,
+                      CameraDesc& cam)
 {
-    ObjectReader r(j, "camera", file);
     if (r.has("matrix")) {
         if (r.has("position") || r.has("target") || r.has("up"))
-            r.fail("camera.matrix",
+            r.fail(path + ".matrix",
                    "give either a matrix or position/target/up, not both");
         const json matrix = {{"matrix", r.at("matrix")}};
-        camera_from_matrix(read_transform(matrix, "camera", file), r, cam);
+        camera_from_matrix(read_transform(matrix, path, file), r, path + ".matrix", cam);
     }
     r.read_vec3("position", cam.position);
     r.read_vec3("target", cam.target);
     r.read_vec3("up", cam.up);
     r.read("fov", cam.fov_degrees);
+}
+
+/// "keys": each key a pose; what a key leaves out is the camera's own.
+void read_camera_keys(const json& j, const std::string& file, const CameraDesc& cam,
+                      CameraKeys& keys)
+{
+    read_keys(j, "camera.keys", file, [&](ObjectReader& r, double frame) {
+        CameraDesc pose = cam;
+        read_camera_pose(r, format("camera.keys[{}]", keys.position.size()), file, pose);
+        keys.position.add(frame, pose.position);
+        keys.target.add(frame, pose.target);
+        keys.up.add(frame, pose.up);
+        keys.fov_degrees.add(frame, pose.fov_degrees);
+    });
+}
+
+void read_camera(const json& j, const std::string& file, CameraDesc& cam,
+                 CameraKeys& keys)
+{
+    ObjectReader r(j, "camera", file);
+    read_camera_pose(r, "camera", file, cam);
     cam.fov_axis = read_fov_axis(r);
     if (r.has("resolution")) {
         const json& res = r.at("resolution");
@@ -212,6 +266,31 @@ void read_camera(const json& j, const std::string& file, CameraDesc& cam)
         cam.width  = int(r.integer(res[0], "camera.resolution", 1, 65536));
         cam.height = int(r.integer(res[1], "camera.resolution", 1, 65536));
     }
+    if (r.has("keys")) read_camera_keys(r.at("keys"), file, cam, keys);
+}
+
+/// "keys": [{"frame": F, "translate": ..., "rotate": ..., "scale": ...}]:
+/// each part interpolated apart, then composed as a still's.
+TransformKeys read_transform_keys(const json& j, const std::string& path,
+                                  const std::string& file)
+{
+    TransformKeys keys;
+    read_keys(j, path, file, [&](ObjectReader& r, double frame) {
+        Vec3 translate(0), rotate(0), scale(1);
+        r.read_vec3("translate", translate);
+        r.read_vec3("rotate", rotate);
+        if (r.has("scale") && r.at("scale").is_number())
+            scale = Vec3(r.at("scale").get<float>());
+        else
+            r.read_vec3("scale", scale);
+        if (r.has("matrix"))
+            r.fail(path, "keys take translate/rotate/scale, which interpolate; a matrix "
+                         "does not");
+        keys.translate.add(frame, translate);
+        keys.rotate.add(frame, rotate);
+        keys.scale.add(frame, scale);
+    });
+    return keys;
 }
 
 void read_medium(const json& j, const std::string& file, MediumDesc& m)
@@ -227,8 +306,17 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
             r.fail("medium.vdb", "is required: the OpenVDB file with the density grid");
         m.vdb_path = relative_to_scene_file(file, m.vdb_path);
         r.read("grid", m.grid);
-        if (r.has("transform"))
-            m.transform = read_transform(r.at("transform"), "medium.transform", file);
+        if (r.has("transform")) {
+            const json& t = r.at("transform");
+            if (t.is_object() && t.contains("keys")) {
+                ObjectReader keyed(t, "medium.transform", file);
+                if (keyed.has("keys"))
+                    m.transform_keys = read_transform_keys(keyed.at("keys"),
+                                                           "medium.transform.keys", file);
+            } else {
+                m.transform = read_transform(t, "medium.transform", file);
+            }
+        }
     } else {
         if (r.has("transform"))
             r.fail("medium.transform",
@@ -253,46 +341,110 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
     r.read("surface_density", m.surface_density);
 }
 
-/// Constant environments add up; a map (times its "radiance" scale) must be
-/// the only environment, since it is importance-sampled on its own.
-void read_environment(ObjectReader& r, const std::string& path, const std::string& file,
-                      EnvironmentLight& env)
+/// A light's colour: finite and >= 0 (NaN passes `>= 0`, and an infinite
+/// irradiance renders NaN pixels).
+RGB read_light_colour(ObjectReader& r, const std::string& path, const char* key,
+                      const RGB& fallback)
 {
-    RGB radiance(1);
-    r.read_rgb("radiance", radiance);
+    RGB c = fallback;
+    r.read_rgb(key, c);
+    for (int i = 0; i < 3; ++i)
+        if (!std::isfinite(c[i]) || c[i] < 0)
+            r.fail(r.key_path(key),
+                   format("({}, {}, {}) must be finite and >= 0", c.x, c.y, c.z));
+    return c;
+}
+
+/// "direction": [x, y, z], or keys: "direction": [{"frame": 1, "value": [x,
+/// y, z]}, ...] in increasing frames, no two consecutive ones opposite.
+Keyframes<Vec3> read_light_directions(ObjectReader& r, const std::string& path,
+                                      const std::string& file)
+{
+    const std::string key_path = r.key_path("direction");
+    auto checked               = [&](const Vec3& d) {
+        if (!std::isfinite(d.x) || !std::isfinite(d.y) || !std::isfinite(d.z) ||
+            d.length() == 0)
+            r.fail(key_path, format("({}, {}, {}) must be finite and not the zero vector",
+                                                  d.x, d.y, d.z));
+        return d.normalized();
+    };
+    if (!r.has("direction") || !r.at("direction").is_array() ||
+        r.at("direction").empty() || !r.at("direction")[0].is_object()) {
+        Vec3 d(0, -1, 0);
+        r.read_vec3("direction", d);
+        return Keyframes<Vec3>(checked(d));
+    }
+    Keyframes<Vec3> keys;
+    read_keys(r.at("direction"), key_path, file, [&](ObjectReader& key, double frame) {
+        Vec3 d(0);
+        key.read_vec3("value", d);
+        d = checked(d);
+        if (!keys.empty() && (keys.at(keys.last_frame()) + d).length() < 1e-3f)
+            key.fail(key_path, "two consecutive keys point opposite ways: the direction "
+                               "between them is undefined; add a key in between");
+        keys.add(frame, d);
+    });
+    return keys;
+}
+
+std::shared_ptr<const Light>
+read_directional_light(ObjectReader& r, const std::string& path, const std::string& file)
+{
+    Keyframes<Vec3> directions = read_light_directions(r, path, file);
+    const RGB irradiance       = read_light_colour(r, path, "irradiance", RGB(1));
+    return std::make_shared<DirectionalLight>(std::move(directions), irradiance);
+}
+
+std::shared_ptr<const Light>
+read_environment_light(ObjectReader& r, const std::string& path, const std::string& file)
+{
+    const RGB radiance = read_light_colour(r, path, "radiance", RGB(1));
     std::string map;
     r.read("map", map);
-    if (env.present && (!map.empty() || !env.map_path.empty()))
-        r.fail(path, "only one environment light is allowed when one has a \"map\"");
-    if (!map.empty()) env.map_path = relative_to_scene_file(file, map);
-    env.radiance += radiance;
-    env.present = true;
+    if (map.empty()) return std::make_shared<EnvironmentLight>(radiance);
+    map = relative_to_scene_file(file, map);
+    try {
+        return std::make_shared<EnvironmentLight>(
+            radiance, std::make_shared<EnvironmentMap>(EnvironmentMap::read(map)));
+    } catch (const std::exception& e) {
+        r.fail(r.key_path("map"),
+               format("{} (\"map\" takes a lat-long image, e.g. an EXR)", e.what()));
+    }
+}
+
+/// The parser entry of each light type.
+using LightReader = std::shared_ptr<const Light> (*)(ObjectReader&, const std::string&,
+                                                     const std::string&);
+const std::vector<std::pair<std::string, LightReader>>& light_readers()
+{
+    static const std::vector<std::pair<std::string, LightReader>> readers = {
+        {"directional", read_directional_light},
+        {"environment", read_environment_light},
+    };
+    return readers;
 }
 
 void read_lights(const json& j, const std::string& file, Lights& lights)
 {
     if (!j.is_array())
         throw SceneError(format("{}: 'lights': must be an array of light objects", file));
-    lights = Lights();
+    lights.clear();
+    std::vector<std::string> types;
+    for (const auto& [type, reader] : light_readers())
+        types.push_back(type);
     for (size_t i = 0; i < j.size(); ++i) {
         std::string path = format("lights[{}]", i);
         ObjectReader r(j[i], path, file);
         std::string type;
         r.read("type", type);
-        if (type == "directional") {
-            DirectionalLight light{Vec3(0, -1, 0), RGB(1)};
-            r.read_vec3("direction", light.direction);
-            r.read_rgb("irradiance", light.irradiance);
-            if (light.direction.length() == 0)
-                r.fail(path + ".direction", "must not be the zero vector");
-            light.direction.normalize();
-            lights.directional.push_back(light);
-        } else if (type == "environment") {
-            read_environment(r, path, file, lights.environment);
-        } else {
+        LightReader reader = nullptr;
+        for (const auto& [name, read] : light_readers())
+            if (name == type) reader = read;
+        if (!reader)
             r.fail(path + ".type",
-                   format("'{}' is not a light type (directional, environment)", type));
-        }
+                   format("'{}' is not a light type ({}){}", type,
+                          OIIO::Strutil::join(types, ", "), did_you_mean(type, types)));
+        lights.push_back(reader(r, path, file));
     }
 }
 
@@ -308,6 +460,11 @@ void read_render(const json& j, const std::string& file, RenderSettings& s)
         r.fail("render.background",
                format("'{}' must be \"visible\" or \"transparent\"", background));
     s.transparent = background == "transparent";
+    r.read("frames", s.frames);
+    std::vector<int> frames;
+    std::string error;
+    if (!s.frames.empty() && !parse_frames(s.frames, frames, error))
+        r.fail("render.frames", error);
 }
 
 /// A parser callback that refuses a key given twice in one object: the JSON
@@ -384,7 +541,8 @@ SceneDesc parse_scene(const std::string& text, const std::string& path)
     desc.name = path;
     {
         ObjectReader r(root, "", path);
-        if (r.has("camera")) read_camera(r.at("camera"), path, desc.camera);
+        if (r.has("camera"))
+            read_camera(r.at("camera"), path, desc.camera, desc.camera_keys);
         if (!r.has("medium")) r.fail("medium", "is required");
         read_medium(r.at("medium"), path, desc.medium);
         if (r.has("lights")) read_lights(r.at("lights"), path, desc.lights);
@@ -413,33 +571,71 @@ void require_finite(const SceneDesc& d)
     check1("medium.density_scale", d.medium.density_scale);
     check1("medium.density", d.medium.density);
     check1("medium.surface_density", d.medium.surface_density);
-    for (const auto& light : d.lights.directional) {
-        check("lights.direction", light.direction);
-        check("lights.irradiance", light.irradiance);
-    }
-    check("lights.radiance", d.lights.environment.radiance);
 }
+
+namespace {
+
+/// The camera of `desc` at `frame`: its keys interpolated, `up` renormalised.
+CameraDesc camera_at_frame(const SceneDesc& desc, double frame)
+{
+    CameraDesc c           = desc.camera;
+    const CameraKeys& keys = desc.camera_keys;
+    if (!keys.animated()) return c;
+    c.position    = keys.position.at(frame);
+    c.target      = keys.target.at(frame);
+    c.up          = keys.up.at(frame);
+    c.fov_degrees = keys.fov_degrees.at(frame);
+    if (c.up.length() > 0) c.up = c.up.normalized();
+    return c;
+}
+
+/// The medium's transform at `frame`: keyed, or the still's.
+Affine medium_transform_at(const MediumDesc& m, double frame)
+{
+    return m.transform_keys.animated() ? m.transform_keys.at(frame) : m.transform;
+}
+
+void validate_camera(const CameraDesc& c, const std::string& f, const std::string& where)
+{
+    require(c.width >= 1 && c.height >= 1 && c.width <= 65536 && c.height <= 65536,
+            format("{}: resolution {}x{} is out of range (1..65536 per axis)", f, c.width,
+                   c.height));
+    require(
+        c.fov_degrees > 0 && c.fov_degrees < 180,
+        format("{}: '{}.fov' {} must be in (0, 180) degrees", f, where, c.fov_degrees));
+    require((c.target - c.position).length() > 0,
+            format("{}: '{}': position and target coincide", f, where));
+    require(((c.target - c.position) % c.up).length() > 0,
+            format("{}: '{}.up' is parallel to the view direction", f, where));
+    for (const Vec3& v : {c.position, c.target, c.up})
+        require(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) &&
+                    std::isfinite(c.fov_degrees),
+                format("{}: '{}' has a value that is not finite", f, where));
+}
+
+} // namespace
 
 void validate_scene(const SceneDesc& d)
 {
     require_finite(d);
     const std::string& f = d.name;
-    const CameraDesc& c  = d.camera;
-    require(c.width >= 1 && c.height >= 1 && c.width <= 65536 && c.height <= 65536,
-            format("{}: resolution {}x{} is out of range (1..65536 per axis)", f, c.width,
-                   c.height));
-    require(c.fov_degrees > 0 && c.fov_degrees < 180,
-            format("{}: 'camera.fov' {} must be in (0, 180) degrees", f, c.fov_degrees));
-    require((c.target - c.position).length() > 0,
-            format("{}: camera position and target coincide", f));
-    require(((c.target - c.position) % c.up).length() > 0,
-            format("{}: 'camera.up' is parallel to the view direction", f));
+    validate_camera(d.camera, f, "camera");
+    const Keyframes<Vec3>& key_frames = d.camera_keys.position;
+    for (size_t k = 0; k < key_frames.size(); ++k)
+        validate_camera(camera_at_frame(d, key_frames.frame(k)), f,
+                        format("camera.keys[{}]", k));
     const MediumDesc& m = d.medium;
     require(
         std::abs(m.transform.determinant()) > 1e-12f,
         format("{}: 'medium.transform' is singular (determinant {}): it would flatten "
                "the medium",
                f, m.transform.determinant()));
+    const Keyframes<Vec3>& moves = m.transform_keys.translate;
+    for (size_t k = 0; k < moves.size(); ++k)
+        require(std::abs(m.transform_keys.at(moves.frame(k)).determinant()) > 1e-12f,
+                format("{}: 'medium.transform.keys[{}]' is singular: it would flatten "
+                       "the medium",
+                       f, k));
     require(m.g > -1 && m.g < 1, format("{}: 'medium.g' {} must be in (-1, 1)", f, m.g));
     for (int i = 0; i < 3; ++i)
         require(
@@ -450,13 +646,6 @@ void validate_scene(const SceneDesc& d)
     require(m.density >= 0, format("{}: 'medium.density' {} must be >= 0", f, m.density));
     require(m.surface_density > 0,
             format("{}: 'medium.surface_density' {} must be > 0", f, m.surface_density));
-    for (const auto& light : d.lights.directional)
-        require(light.irradiance.x >= 0 && light.irradiance.y >= 0 &&
-                    light.irradiance.z >= 0,
-                format("{}: directional irradiance must be >= 0", f));
-    const RGB& env = d.lights.environment.radiance;
-    require(env.x >= 0 && env.y >= 0 && env.z >= 0,
-            format("{}: environment radiance must be >= 0", f));
     require(d.render.spp >= 1 && d.render.spp <= 1 << 20,
             format("{}: spp {} must be in 1..1048576", f, d.render.spp));
     require(d.render.max_depth >= 1,
@@ -509,19 +698,57 @@ Scene make_scene(const SceneDesc& desc)
             throw SceneError(e.what());
         }
     };
-    Lights lights = desc.lights;
-    if (!lights.environment.map_path.empty() && !lights.environment.map) {
-        try {
-            lights.environment.map = std::make_shared<EnvironmentMap>(
-                EnvironmentMap::read(lights.environment.map_path));
-        } catch (const std::exception& e) {
-            throw SceneError(format("{}: 'lights': {} (\"map\" takes a lat-long image, "
-                                    "e.g. an EXR)",
-                                    desc.name, e.what()));
-        }
+    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(), desc.lights,
+                 desc.render};
+}
+
+Affine TransformKeys::at(double frame) const
+{
+    return Affine::from_trs(translate.at(frame), rotate.at(frame), scale.at(frame));
+}
+
+bool SceneDesc::animated() const
+{
+    bool keyed_light = false;
+    for (const auto& light : lights)
+        keyed_light |= light->keyed();
+    return camera_keys.animated() || medium.transform_keys.animated() ||
+           bool(grid_for_frame) || medium.vdb_path.find('#') != std::string::npos ||
+           keyed_light;
+}
+
+SceneDesc scene_at_frame(const SceneDesc& desc, int frame)
+{
+    SceneDesc still   = desc;
+    still.camera      = camera_at_frame(desc, frame);
+    still.camera_keys = {};
+    MediumDesc& m     = still.medium;
+    m.transform       = medium_transform_at(desc.medium, frame);
+    m.transform_keys  = {};
+    if (desc.grid_for_frame) m.grid_data = desc.grid_for_frame(frame);
+    still.grid_for_frame = nullptr;
+    m.vdb_path           = substitute_frame(m.vdb_path, frame);
+    for (auto& light : still.lights)
+        light = light->at_frame(frame);
+    return still;
+}
+
+Scene make_frame_scene(const SceneDesc& shot, int frame)
+{
+    Scene scene = make_scene(scene_at_frame(shot, frame));
+    // Each frame its own random streams, from its number alone: a frame
+    // rendered by itself is the same frame of the sequence, bit for bit.
+    scene.render.seed    = mix_bits(shot.render.seed * 0x9e3779b97f4a7c15ULL +
+                                    uint64_t(uint32_t(frame)) + 1);
+    const Affine now_inv = medium_transform_at(shot.medium, frame).inverse();
+    for (int step : {-1, 1}) {
+        const CameraDesc camera = camera_at_frame(shot, frame + step);
+        validate_camera(camera, shot.name, format("camera at frame {}", frame + step));
+        scene.neighbours.push_back(
+            {PerspectiveCamera(camera),
+             medium_transform_at(shot.medium, frame + step) * now_inv});
     }
-    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(),
-                 std::move(lights), desc.render};
+    return scene;
 }
 
 } // namespace gk

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -11,7 +12,8 @@
 #include "camera.h"
 #include "grid_medium.h"
 #include "homogeneous_medium.h"
-#include "lights.h"
+#include "keyframes.h"
+#include "lights/light.h"
 #include "transform.h"
 
 namespace gk {
@@ -21,10 +23,26 @@ struct SceneError : std::runtime_error {
     using std::runtime_error::runtime_error;
 };
 
+/// A camera keyed over a shot (each empty unless keyed).
+struct CameraKeys {
+    Keyframes<Vec3> position, target, up;
+    Keyframes<float> fov_degrees;
+    bool animated() const { return !position.empty(); }
+};
+
+/// A medium transform keyed as translate, rotate, scale (interpolated apart).
+struct TransformKeys {
+    Keyframes<Vec3> translate, rotate, scale;
+    bool animated() const { return !translate.empty(); }
+    Affine at(double frame) const;
+};
+
 struct MediumDesc {
     std::string type = "vdb"; // "vdb" or "homogeneous"
     // vdb
-    std::string vdb_path; // resolved relative to the scene file
+    /// Resolved relative to the scene file. A run of '#' is the frame number
+    /// (Blender's "cloud.####.vdb"): a VDB sequence, one grid per frame.
+    std::string vdb_path;
     std::string grid = "density";
     openvdb::FloatGrid::Ptr grid_data; // built-in scenes: the procedural grid
     float density_scale = 40;
@@ -34,6 +52,7 @@ struct MediumDesc {
     /// vdb only: local (the grid's world space) to the scene's world, applied
     /// after the grid's own transform.
     Affine transform;
+    TransformKeys transform_keys; // vdb only: instead of `transform`
     // both
     RGB albedo{0.95f};
     float g = 0.6f;
@@ -47,15 +66,26 @@ struct RenderSettings {
     int max_depth    = 1000;
     uint64_t seed    = 1;
     bool transparent = false; // "background": "transparent"
+    std::string frames;       // a shot's frame range ("1-48"); "" for a still
 };
 
 struct SceneDesc {
     std::string name; // file path or built-in name, for metadata
     CameraDesc camera;
+    CameraKeys camera_keys; // override camera's pose where keyed
     MediumDesc medium;
     Lights lights;
     RenderSettings render;
+    /// Built-in animated scenes: the grid of each frame (grid_data of a still).
+    std::function<openvdb::FloatGrid::Ptr(int frame)> grid_for_frame;
+
+    /// Anything changes from frame to frame.
+    bool animated() const;
 };
+
+/// The still of `desc` at `frame`: every key evaluated, the VDB sequence's
+/// file chosen, lights placed. A still is itself at every frame.
+SceneDesc scene_at_frame(const SceneDesc& desc, int frame);
 
 /// Reads a scene file. Unknown keys, wrong types and out-of-range values are
 /// SceneErrors that name the key path; bad JSON names the line.
@@ -70,15 +100,27 @@ void validate_scene(const SceneDesc& desc);
 
 using Medium = std::variant<HomogeneousMedium, GridMedium>;
 
+/// Where this frame's world points are in a neighbouring frame of a shot,
+/// for the motion AOVs (docs/aovs.md).
+struct NeighbourFrame {
+    PerspectiveCamera camera; // that frame's
+    Affine medium_motion;     // a point of the medium now -> the same point then
+};
+
 struct Scene {
     std::string name;
     PerspectiveCamera camera;
     Medium medium;
     Lights lights;
     RenderSettings render;
+    /// The previous and the next frame, for a frame of a shot; else empty.
+    std::vector<NeighbourFrame> neighbours;
 };
 
-/// Loads the grid (if any) and builds the renderable scene.
+/// Loads the grid (if any) and builds the renderable still.
 Scene make_scene(const SceneDesc& desc);
+
+/// Frame `frame` of a shot, with its neighbours for the motion AOVs.
+Scene make_frame_scene(const SceneDesc& shot, int frame);
 
 } // namespace gk

@@ -25,6 +25,24 @@ struct Affine {
     Vec3 translation() const { return column(3); }
     float determinant() const { return column(0) ^ (column(1) % column(2)); }
 
+    /// The inverse map. Requires determinant() != 0 (the scene reader checks).
+    Affine inverse() const
+    {
+        const Vec3 c0 = column(0), c1 = column(1), c2 = column(2);
+        const float inv_det = 1.0f / determinant();
+        // The rows of the inverse 3x3 are the cross products of its columns.
+        const Vec3 rows[3] = {(c1 % c2) * inv_det, (c2 % c0) * inv_det,
+                              (c0 % c1) * inv_det};
+        Affine out;
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c)
+                out.m[size_t(r)][size_t(c)] = rows[r][c];
+        const Vec3 t = out.direction(translation());
+        for (int r = 0; r < 3; ++r)
+            out.m[size_t(r)][3] = -t[r];
+        return out;
+    }
+
     /// this * other: `other` first, then this.
     Affine operator*(const Affine& other) const
     {

@@ -5,20 +5,19 @@
 // tracking (medium.h).
 #pragma once
 
-#include "lights.h"
+#include "lights/light.h"
 #include "medium.h"
 
 namespace gk {
 
 /// What one camera sample brings back.
 struct CameraSampleResult {
-    RGB direct{0};   // after exactly one scattering event, or background
-    RGB indirect{0}; // after two or more scattering events
-    bool collided              = false; // the camera ray scattered in the medium
-    float first_collision      = 0;     // distance of that first collision
-    bool escaped_to_background = false;
-    bool hit_surface           = false; // AOVs: the deterministic surface probe
-    float surface_distance     = 0;
+    RGB direct{0};                  // after exactly one scattering event, or background
+    RGB indirect{0};                // after two or more scattering events
+    bool collided          = false; // the camera ray scattered in the medium
+    float first_collision  = 0;     // distance of that first collision
+    bool hit_surface       = false; // AOVs: the deterministic surface probe
+    float surface_distance = 0;
     Vec3 surface_gradient{0};
 };
 
@@ -26,9 +25,10 @@ struct PathSettings {
     int max_depth           = 1000; // maximum number of scattering events
     bool background_visible = true;
     int rr_start_depth      = 3; // Russian roulette from this many scatterings
-    /// False: the environment is found by phase sampling alone, with no
-    /// emitter samples. Noisier, and it drops the environment at a vertex
-    /// where max_depth stops the path; the reference that tests the MIS pair.
+    /// False: lights that are not deltas (the environment) are found by
+    /// phase sampling alone, with no emitter samples. Noisier, and it drops
+    /// them at a vertex where max_depth stops the path; the reference that
+    /// tests the MIS pair.
     bool environment_nee = true;
 };
 
@@ -118,47 +118,45 @@ private:
         return ratio_tracking_transmittance(walk, t0, t1, rng);
     }
 
-    // --- escape: the environment, MIS-weighted against emitter sampling ----
+    // --- escape: lights at infinity, MIS-weighted against emitter sampling -
     void add_escaped(const Vec3& w, int depth, const RGB& beta, float phase_pdf,
                      CameraSampleResult& r) const
     {
-        const EnvironmentLight& env = lights_.environment;
-        if (!env.present) return;
-        if (depth == 0) {
-            r.escaped_to_background = true;
-            if (settings_.background_visible) r.direct += env.eval(w);
-            return;
+        for (const auto& light : lights_) {
+            const RGB le = light->escaped_radiance(w);
+            if (depth == 0) {
+                if (settings_.background_visible) r.direct += le;
+                continue;
+            }
+            const float weight = settings_.environment_nee
+                                     ? power_heuristic(phase_pdf, light->pdf_incident(w))
+                                     : 1.0f;
+            contribution(depth, r) += beta * le * weight;
         }
-        float weight =
-            settings_.environment_nee ? power_heuristic(phase_pdf, env.pdf(w)) : 1.0f;
-        contribution(depth, r) += beta * env.eval(w) * weight;
     }
 
     // --- emitter sampling (next-event estimation) --------------------------
+    /// One sample of every light. A light that is not a delta is MIS-weighted
+    /// against the phase sample that follows, if one does.
     RGB sample_emitters(const Vec3& p, const Vec3& wo, bool phase_sample_follows,
                         Sampler& sampler, Rng& rng) const
     {
         const HGPhaseFunction& phase = medium_.phase();
         RGB radiance(0);
-        for (const DirectionalLight& light : lights_.directional) {
-            Vec3 wi = -light.direction;
-            float f = phase.eval(wo, wi);
-            if (f > 0)
-                radiance += light.irradiance * (f * transmittance(p, wi, sampler, rng));
-        }
-        const EnvironmentLight& env = lights_.environment;
-        if (env.present && settings_.environment_nee) {
-            float u1 = rng.uniform(), u2 = rng.uniform();
-            EnvironmentMap::Sample s = env.sample(u1, u2);
-            if (s.pdf > 0) {
-                float f      = phase.eval(wo, s.direction);
-                float weight = phase_sample_follows
-                                   ? power_heuristic(s.pdf, phase.pdf(wo, s.direction))
-                                   : 1.0f;
-                radiance +=
-                    env.eval(s.direction) *
-                    (f * weight / s.pdf * transmittance(p, s.direction, sampler, rng));
-            }
+        for (const auto& light : lights_) {
+            const bool delta = light->is_delta();
+            if (!delta && !settings_.environment_nee) continue;
+            float u1 = 0, u2 = 0;
+            if (!delta) u1 = rng.uniform(), u2 = rng.uniform();
+            const LightSample s = light->sample_incident(p, u1, u2);
+            if (s.pdf <= 0) continue;
+            const float f = phase.eval(wo, s.wi);
+            if (f <= 0) continue;
+            const float weight = !delta && phase_sample_follows
+                                     ? power_heuristic(s.pdf, phase.pdf(wo, s.wi))
+                                     : 1.0f;
+            radiance +=
+                s.radiance * (f * weight / s.pdf * transmittance(p, s.wi, sampler, rng));
         }
         return radiance;
     }

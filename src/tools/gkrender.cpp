@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <OpenImageIO/argparse.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
@@ -16,6 +17,7 @@
 #include "common/aov_layers.h"
 #include "common/atomic_output.h"
 #include "common/exr_compression.h"
+#include "common/frames.h"
 #include "common/image_check.h"
 #include "common/spelling.h"
 #include "gk/version.h"
@@ -29,53 +31,25 @@ namespace Strutil = OIIO::Strutil;
 
 namespace {
 
-const char* kUsage = R"(gkrender )" GK_VERSION_STRING
-                     R"( -- unbiased volumetric path tracer for OpenVDB media
+const char* kIntro =
+    "gkrender " GK_VERSION_STRING
+    " -- unbiased volumetric path tracer for OpenVDB media\n\n"
+    "Renders one participating medium (delta tracking against a "
+    "DDA-walked\nmajorant grid, ratio-tracked shadow rays, next-event "
+    "estimation to every\nlight, MIS with phase sampling for the "
+    "environment) and writes one\nmulti-layer EXR with the AOVs the "
+    "denoiser reads (listed at the end of\nthis text; see docs/aovs.md). "
+    "Scenes may be shots: keyed cameras, media\nand lights, and VDB "
+    "sequences (docs/scene-format.md, \"Animation\").";
 
-Usage: gkrender [--scene cloud|smoke|FILE.json] -o OUT.exr [options]
+const char* kUsage = "gkrender [--scene cloud|smoke|cloud-anim|FILE.json] -o OUT.exr "
+                     "[options]";
 
-Renders one participating medium (delta tracking against a DDA-walked
-majorant grid, ratio-tracked shadow rays, next-event estimation to every
-light, MIS with phase sampling for the environment, which is a constant or
-a lat-long EXR map set in the scene file) and writes one
-multi-layer EXR with the AOVs the denoiser reads (listed at the end of
-this text; see docs/aovs.md).
-
-Scene
-  --scene NAME|FILE    built-in 'cloud' (default) or 'smoke', or a JSON scene
-                       file (docs/scene-format.md)
-  --res WxH            image size (overrides the scene)
-  --spp N              samples per pixel
-  --seed N             random seed; same seed, same image, any thread count
-  --max-depth N        maximum number of scattering events
-  --transparent        escaping camera rays are transparent (premultiplied
-                       RGB, A = medium opacity) instead of seeing the sky
-
-Output
-  -o FILE.exr          flat multi-layer EXR (written to a temporary, renamed)
-  --deep FILE.exr      also a deep scanline EXR binning light by depth
-  --deep-bins N        depth bins per pixel for --deep (default 16)
-  --half               colour layers as half float (data layers stay float)
-  --no-guides          skip the noise-free guide layers (about 2 s of a 400x400
-                       render); gkdenoise's default filter needs them
-  --guides-only        only the noise-free layers (mask, gradient, depth, guides):
-                       no light is traced. For a render of the same VDB and
-                       camera from another renderer; join with gkdenoise --chappend
-  --layer-prefix NAME  prefix every layer: NAME.mask.Y... (Blender: ViewLayer)
-  --compression NAME   EXR compression (default zip)
-  --preview FILE.png   sRGB preview of the beauty
-  --write-vdb FILE     write the scene's density grid as OpenVDB and exit
-
-Other
-  --threads N          worker threads (default: all cores)
-  -q                   quiet: no progress bar, no summary
-  --help               this text
-
-Examples
+const char* kExamples = R"(Examples
   gkrender --scene cloud --spp 64 -o cloud.exr --preview cloud.png
   gkrender --scene shot.json --res 960x540 --deep shot_deep.exr -o shot.exr
-  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer -o guides.exr
-)";
+  gkrender --scene cloud-anim --frames 1-48 --res 400x400 -o shot.####.exr
+  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer -o guides.exr)";
 
 struct Options {
     std::string scene       = "cloud", output, deep_output, preview, write_vdb,
@@ -85,12 +59,14 @@ struct Options {
     bool transparent = false, quiet = false, half = false, guides = true,
          guides_only = false;
     std::string layer_prefix;
+    std::string frames; // --frames; "" = the scene's own range, or a still
 };
 
 /// The flat file's layers, from the one AOV list.
 void print_layers()
 {
-    std::printf("\nLayers of the flat EXR (--no-guides leaves out the guides)\n");
+    std::printf("\nLayers of the flat EXR (--no-guides leaves out the guides; the "
+                "motion layers are\nwritten for the frames of a shot)\n");
     for (const AovLayer& layer : aov_layers()) {
         std::string channels = Strutil::join(layer.channels, ",");
         if (*layer.name)
@@ -120,81 +96,135 @@ int parse_int(const std::string& flag, const std::string& text, int lo, int hi)
     return int(value);
 }
 
-Options parse_command_line(int argc, char** argv)
+/// One flag: its spelling with the names of its values ("--res WxH"), its
+/// help line, and what it does with its values.
+struct Flag {
+    const char* spelling;
+    const char* help;
+    std::function<void(const std::vector<std::string>&)> apply;
+};
+
+/// Every flag, by section, in --help order: the one table of the command line.
+std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
 {
-    Options o;
-    using Handler = std::function<void(const std::string&)>;
-    std::map<std::string, std::pair<bool, Handler>> flags = {
-        {"--scene", {true, [&](const std::string& v) { o.scene = v; }}},
-        {"--res",
-         {true,
-          [&](const std::string& v) {
-              auto parts = Strutil::splits(v, "x");
-              if (parts.size() != 2)
-                  fail("--res expects WxH, for example 400x400, not '" + v + "'");
-              o.width  = parse_int("--res", parts[0], 1, 65536);
-              o.height = parse_int("--res", parts[1], 1, 65536);
-          }}},
-        {"--spp",
-         {true,
-          [&](const std::string& v) { o.spp = parse_int("--spp", v, 1, 1 << 20); }}},
-        {"--seed",
-         {true,
-          [&](const std::string& v) { o.seed = parse_int("--seed", v, 0, 2147483647); }}},
-        {"--max-depth",
-         {true,
-          [&](const std::string& v) {
-              o.max_depth = parse_int("--max-depth", v, 1, 1 << 20);
-          }}},
-        {"--threads",
-         {true,
-          [&](const std::string& v) { o.threads = parse_int("--threads", v, 0, 4096); }}},
-        {"--deep-bins",
-         {true,
-          [&](const std::string& v) {
-              o.deep_bins = parse_int("--deep-bins", v, 1, 1024);
-          }}},
-        {"-o", {true, [&](const std::string& v) { o.output = v; }}},
-        {"--deep", {true, [&](const std::string& v) { o.deep_output = v; }}},
-        {"--preview", {true, [&](const std::string& v) { o.preview = v; }}},
-        {"--write-vdb", {true, [&](const std::string& v) { o.write_vdb = v; }}},
-        {"--compression",
-         {true,
-          [&](const std::string& v) {
-              std::string error;
-              if (!check_exr_compression(v, error)) fail("--compression: " + error);
-              o.compression = v;
-          }}},
-        {"--transparent", {false, [&](const std::string&) { o.transparent = true; }}},
-        {"--half", {false, [&](const std::string&) { o.half = true; }}},
-        {"--no-guides", {false, [&](const std::string&) { o.guides = false; }}},
-        {"--guides-only", {false, [&](const std::string&) { o.guides_only = true; }}},
-        {"--layer-prefix", {true, [&](const std::string& v) { o.layer_prefix = v; }}},
-        {"-q", {false, [&](const std::string&) { o.quiet = true; }}},
-        {"--help",
-         {false,
-          [&](const std::string&) {
-              std::fputs(kUsage, stdout);
-              print_layers();
-              std::exit(0);
-          }}},
+    auto integer = [](const char* flag, int& dst, int lo, int hi) {
+        return [flag, &dst, lo, hi](const std::vector<std::string>& v) {
+            dst = parse_int(flag, v[0], lo, hi);
+        };
     };
-    std::vector<std::string> names;
-    for (const auto& f : flags)
-        names.push_back(f.first);
-    for (int i = 1; i < argc; ++i) {
-        std::string arg = argv[i];
-        auto it         = flags.find(arg);
-        if (it == flags.end())
-            fail("unknown option '" + arg + "'" + did_you_mean(arg, names) +
-                 " (see --help)");
-        std::string value;
-        if (it->second.first) {
-            if (i + 1 >= argc) fail(arg + " needs a value (see --help)");
-            value = argv[++i];
+    auto text = [](std::string& dst) {
+        return [&dst](const std::vector<std::string>& v) { dst = v[0]; };
+    };
+    auto set = [](bool& dst, bool value) {
+        return [&dst, value](const std::vector<std::string>&) { dst = value; };
+    };
+    return {
+        {"Scene",
+         {{"--scene NAME",
+           "built-in 'cloud' (default), 'smoke' or 'cloud-anim' (a shot), "
+           "or a JSON scene file (docs/scene-format.md)",
+           text(o.scene)},
+          {"--res WxH", "image size (overrides the scene)",
+           [&o](const std::vector<std::string>& v) {
+               auto parts = Strutil::splits(v[0], "x");
+               if (parts.size() != 2)
+                   fail("--res expects WxH, for example 400x400, not '" + v[0] + "'");
+               o.width  = parse_int("--res", parts[0], 1, 65536);
+               o.height = parse_int("--res", parts[1], 1, 65536);
+           }},
+          {"--spp N", "samples per pixel", integer("--spp", o.spp, 1, 1 << 20)},
+          {"--seed N",
+           "random seed; same seed, same image, any thread count (a frame of a shot "
+           "mixes in its number)",
+           [&o](const std::vector<std::string>& v) {
+               o.seed = parse_int("--seed", v[0], 0, 2147483647);
+           }},
+          {"--max-depth N", "maximum number of scattering events",
+           integer("--max-depth", o.max_depth, 1, 1 << 20)},
+          {"--transparent",
+           "escaping camera rays are transparent (premultiplied RGB, A = medium "
+           "opacity) instead of seeing the sky",
+           set(o.transparent, true)}}},
+        {"Shots",
+         {{"--frames RANGE",
+           "render these frames (1-48, 1-48x2, 3,5,7) of a shot; -o and the other "
+           "outputs then need a frame wildcard (shot.####.exr). Default: the scene's "
+           "own range. A frame alone is bit-identical to it in the sequence",
+           text(o.frames)}}},
+        {"Output",
+         {{"-o FILE", "flat multi-layer EXR (written to a temporary, renamed)",
+           text(o.output)},
+          {"--deep FILE", "also a deep scanline EXR binning light by depth",
+           text(o.deep_output)},
+          {"--deep-bins N", "depth bins per pixel for --deep (default 16)",
+           integer("--deep-bins", o.deep_bins, 1, 1024)},
+          {"--half", "colour layers as half float (data layers stay float)",
+           set(o.half, true)},
+          {"--no-guides",
+           "skip the noise-free guide layers (about 2 s of a 400x400 render); "
+           "gkdenoise's default filter needs them",
+           set(o.guides, false)},
+          {"--guides-only",
+           "only the noise-free layers (mask, gradient, depth, guides, motion): no light "
+           "is traced. For a render of the same VDB and camera from another renderer; "
+           "join with gkdenoise --chappend",
+           set(o.guides_only, true)},
+          {"--layer-prefix NAME",
+           "prefix every layer: NAME.mask.Y... (Blender: ViewLayer)",
+           text(o.layer_prefix)},
+          {"--compression NAME", "EXR compression (default zip)",
+           [&o](const std::vector<std::string>& v) {
+               std::string error;
+               if (!check_exr_compression(v[0], error)) fail("--compression: " + error);
+               o.compression = v[0];
+           }},
+          {"--preview FILE", "sRGB preview of the beauty (.png or .jpg)",
+           text(o.preview)},
+          {"--write-vdb FILE", "write the scene's density grid as OpenVDB and exit",
+           text(o.write_vdb)}}},
+        {"Other",
+         {{"--threads N", "worker threads (default: all cores)",
+           integer("--threads", o.threads, 0, 4096)},
+          {"-q", "quiet: no progress bar, no summary", set(o.quiet, true)}}},
+    };
+}
+
+/// --help from the same table, wrapped to 80 columns (ArgParse 2.4 does not
+/// wrap).
+void print_help(Options& o)
+{
+    std::printf("%s\n\nUsage: %s\n", kIntro, kUsage);
+    constexpr int kIndent = 23;
+    for (const auto& [section, flags] : flag_table(o)) {
+        std::printf("\n%s\n", section);
+        for (const Flag& flag : flags) {
+            // wordwrap counts `kIndent` columns as already used on the first line.
+            std::printf("  %-*s%s\n", kIndent - 2, flag.spelling,
+                        Strutil::wordwrap(flag.help, 80, kIndent).c_str());
         }
-        it->second.second(value);
     }
+    std::printf("  %-*s%s\n\n%s\n", kIndent - 2, "--help", "this text", kExamples);
+    print_layers();
+}
+
+/// ArgParse's own messages, in ours: the flag, what is wrong, and a hint.
+[[noreturn]] void fail_parse(const std::string& error,
+                             const std::vector<std::string>& names)
+{
+    std::string flag  = error;
+    const size_t open = error.find('"'), close = error.rfind('"');
+    if (open != std::string::npos && close > open)
+        flag = error.substr(open + 1, close - open - 1);
+    if (Strutil::starts_with(error, "Invalid option"))
+        fail("unknown option '" + flag + "'" + did_you_mean(flag, names) +
+             " (see --help)");
+    if (Strutil::starts_with(error, "Missing parameter"))
+        fail(flag + " needs a value (see --help)");
+    fail(error + " (see --help)");
+}
+
+void check_options(const Options& o)
+{
     if (o.output.empty() && o.write_vdb.empty())
         fail("no output: pass -o FILE.exr (see --help)");
     if (o.guides_only && !o.guides)
@@ -205,6 +235,41 @@ Options parse_command_line(int argc, char** argv)
     if (o.layer_prefix.find('.') != std::string::npos)
         fail("--layer-prefix '" + o.layer_prefix +
              "' must be one layer name, without '.': for example ViewLayer");
+}
+
+Options parse_command_line(int argc, char** argv)
+{
+    Options o;
+    bool help = false;
+    OIIO::ArgParse ap;
+    ap.add_help(false).exit_on_error(false);
+    std::vector<std::string> names = {"--help"};
+    for (auto& [section, flags] : flag_table(o)) {
+        ap.separator(section);
+        for (Flag& flag : flags) {
+            const std::vector<std::string> words = Strutil::splits(flag.spelling, " ");
+            names.push_back(words[0]);
+            ap.arg(flag.spelling)
+                .help(flag.help)
+                .action([apply = flag.apply](OIIO::cspan<const char*> args) {
+                    apply(std::vector<std::string>(args.begin() + 1, args.end()));
+                });
+        }
+    }
+    ap.arg("--help").help("this text").action([&help](OIIO::cspan<const char*>) {
+        help = true;
+    });
+    ap.arg("argument").hidden().action([](OIIO::cspan<const char*> args) {
+        fail(std::string("unexpected argument '") + args[0] +
+             "': gkrender takes only options (see --help)");
+    });
+    if (ap.parse_args(argc, const_cast<const char**>(argv)) < 0)
+        fail_parse(ap.geterror(), names);
+    if (help) {
+        print_help(o);
+        std::exit(0);
+    }
+    check_options(o);
     return o;
 }
 
@@ -251,6 +316,15 @@ void write_vdb(const SceneDesc& desc, const std::string& path)
     if (!commit_temporary(temp, path, error, whole)) fail(error);
 }
 
+/// The outputs of one frame: every wildcard replaced by its number.
+Options frame_options(const Options& o, int frame)
+{
+    Options f = o;
+    for (std::string* path : {&f.output, &f.deep_output, &f.preview, &f.write_vdb})
+        *path = substitute_frame(*path, frame);
+    return f;
+}
+
 void check_writable(const std::string& path)
 {
     std::string error;
@@ -258,8 +332,8 @@ void check_writable(const std::string& path)
         fail("cannot write '" + path + "': " + error);
 }
 
-/// Before any rendering: every output can be written, in a format for it,
-/// and no two outputs are one file.
+/// Every output can be written, in a format for it, and no two outputs are
+/// one file.
 void check_outputs(const Options& o)
 {
     const std::vector<std::pair<const char*, const std::string*>> outputs = {
@@ -283,6 +357,15 @@ void check_outputs(const Options& o)
     if (!o.preview.empty() && !OIIO::ImageOutput::create(o.preview))
         fail("--preview '" + o.preview +
              "': no image format is known for its extension (use .png or .jpg)");
+}
+
+/// Before any rendering: the outputs of the first and the last frame (the
+/// folders of the frames between are theirs).
+void check_outputs(const std::vector<int>& frames, const Options& shot)
+{
+    if (frames.empty()) return check_outputs(shot);
+    check_outputs(frame_options(shot, frames.front()));
+    if (frames.size() > 1) check_outputs(frame_options(shot, frames.back()));
 }
 
 /// Refuses a render that cannot fit in memory, with the figure, before
@@ -315,9 +398,14 @@ bool write_outputs(const Options& o, const Film& film, const OutputMetadata& met
         error = "cannot write '" + path + "': " + error;
         return false;
     };
-    if (!write_flat_exr(film, batch.add(o.output, check_image_file), meta,
-                        {o.half, o.compression, o.guides, o.guides_only, o.layer_prefix},
-                        error))
+    FlatOutputOptions flat;
+    flat.half_colour     = o.half;
+    flat.compression     = o.compression;
+    flat.guides          = o.guides;
+    flat.noise_free_only = o.guides_only;
+    flat.motion          = meta.frame >= 0;
+    flat.layer_prefix    = o.layer_prefix;
+    if (!write_flat_exr(film, batch.add(o.output, check_image_file), meta, flat, error))
         return failed(o.output);
     if (!o.deep_output.empty() &&
         !write_deep_exr(film, batch.add(o.deep_output, check_image_file), meta, error))
@@ -328,49 +416,110 @@ bool write_outputs(const Options& o, const Film& film, const OutputMetadata& met
     return batch.commit(error);
 }
 
+/// The frames to render: --frames, else the scene's own range where -o has
+/// a frame wildcard; none for a still.
+std::vector<int> frames_to_render(const Options& o, const SceneDesc& desc)
+{
+    std::string pattern, inline_range;
+    const bool wildcard = frame_pattern(o.output, pattern, inline_range);
+    std::string range   = o.frames;
+    if (range.empty() && desc.animated()) {
+        if (desc.render.frames.empty() || !wildcard)
+            fail(Strutil::fmt::format(
+                "'{}' is a shot{}: pass --frames N for one frame, or --frames RANGE with "
+                "-o NAME.####.exr",
+                desc.name,
+                desc.render.frames.empty() ? ""
+                                           : " (frames " + desc.render.frames + ")"));
+        range = desc.render.frames;
+    }
+    if (range.empty()) {
+        if (wildcard)
+            fail("-o '" + o.output +
+                 "' has a frame wildcard, but the scene is a still: pass --frames");
+        return {};
+    }
+    std::vector<int> frames;
+    std::string error;
+    if (!parse_frames(range, frames, error)) fail("--frames: " + error);
+    if (frames.size() > 1)
+        for (const std::string* path : {&o.output, &o.deep_output, &o.preview})
+            if (!path->empty() && !frame_pattern(*path, pattern, inline_range))
+                fail(Strutil::fmt::format(
+                    "--frames {} renders {} frames, but '{}' has no frame wildcard, so "
+                    "each would overwrite the last: name it like shot.####.exr",
+                    range, frames.size(), *path));
+    return frames;
+}
+
+/// Before frame one: every frame's VDB of a sequence is there.
+void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
+{
+    if (desc.medium.type != "vdb" || desc.medium.grid_data || desc.grid_for_frame) return;
+    for (int frame : frames) {
+        const std::string path = substitute_frame(desc.medium.vdb_path, frame);
+        if (!OIIO::Filesystem::exists(path))
+            fail(Strutil::fmt::format("{}: frame {} needs the VDB '{}', which does not "
+                                      "exist (medium.vdb is '{}')",
+                                      desc.name, frame, path, desc.medium.vdb_path));
+    }
+}
+
+/// Renders and writes one still or one frame of a shot (frame < 0: a still).
+void render_frame(const Options& o, const SceneDesc& desc, int frame)
+{
+    const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
+    RenderOptions ro;
+    ro.threads         = o.threads;
+    ro.progress        = !o.quiet;
+    ro.deep            = !o.deep_output.empty();
+    ro.deep_bins       = o.deep_bins;
+    ro.guides          = o.guides;
+    ro.noise_free_only = o.guides_only;
+    auto start         = std::chrono::steady_clock::now();
+    Film film          = render(scene, ro);
+    double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    OutputMetadata meta{desc.name, scene.render.spp,         scene.render.seed,
+                        secs,      scene.render.transparent, frame};
+    std::string error;
+    if (!write_outputs(o, film, meta, error))
+        fail(error.empty() ? "writing the outputs failed" : error);
+    if (!o.quiet)
+        std::fprintf(
+            stderr, "gkrender: %s%s %dx%d, %d spp in %.2fs (%.0f camera paths/s) -> %s\n",
+            desc.name.c_str(),
+            frame < 0 ? "" : Strutil::fmt::format(" frame {}", frame).c_str(), film.width,
+            film.height, scene.render.spp, secs,
+            double(film.width) * film.height * scene.render.spp / secs, o.output.c_str());
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
     Options o = parse_command_line(argc, argv);
-    check_outputs(o);
     if (o.threads > 0) { // OIIO's and OpenEXR's pools write the outputs
         OIIO::attribute("threads", o.threads);
         OIIO::attribute("exr_threads", o.threads);
     }
     try {
-        SceneDesc desc = load_scene(o);
+        const SceneDesc desc          = load_scene(o);
+        const std::vector<int> frames = frames_to_render(o, desc);
+        check_outputs(frames, o);
         check_memory(desc, o);
-        if (!o.write_vdb.empty()) {
-            write_vdb(desc, o.write_vdb);
-            if (o.output.empty()) return 0;
+        check_sequence_files(desc, frames);
+        if (frames.empty()) {
+            if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
+            if (!o.output.empty()) render_frame(o, desc, -1);
+            return 0;
         }
-        Scene scene = make_scene(desc);
-        RenderOptions ro;
-        ro.threads         = o.threads;
-        ro.progress        = !o.quiet;
-        ro.deep            = !o.deep_output.empty();
-        ro.deep_bins       = o.deep_bins;
-        ro.guides          = o.guides;
-        ro.noise_free_only = o.guides_only;
-        auto start         = std::chrono::steady_clock::now();
-        Film film          = render(scene, ro);
-        double secs =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-                .count();
-
-        OutputMetadata meta{desc.name, desc.render.spp, desc.render.seed, secs,
-                            desc.render.transparent};
-        std::string error;
-        if (!write_outputs(o, film, meta, error))
-            fail(error.empty() ? "writing the outputs failed" : error);
-        if (!o.quiet)
-            std::fprintf(
-                stderr,
-                "gkrender: %s %dx%d, %d spp in %.2fs (%.0f camera paths/s) -> %s\n",
-                desc.name.c_str(), film.width, film.height, desc.render.spp, secs,
-                double(film.width) * film.height * desc.render.spp / secs,
-                o.output.c_str());
+        for (int frame : frames) {
+            const Options f = frame_options(o, frame);
+            if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
+            if (!f.output.empty()) render_frame(f, desc, frame);
+        }
     } catch (const SceneError& e) {
         fail(e.what());
     } catch (const std::exception& e) {

@@ -3,8 +3,9 @@
 
 #include "cli/command_line.h"
 #include "cli/commands.h"
-#include "cli/frames.h"
+#include "common/frames.h"
 
+using namespace gk;
 using namespace gk::cli;
 
 TEST_CASE("a command token splits into its name and name=value modifiers",

@@ -8,7 +8,7 @@
 
 #include "cli/command_line.h"
 #include "cli/commands.h"
-#include "cli/frames.h"
+#include "common/frames.h"
 #include "common/spelling.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
@@ -16,18 +16,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
     const std::string input(reinterpret_cast<const char*>(data), size);
     std::vector<std::string> tokens;
     size_t start = 0;
-    for (size_t end; (end = input.find('\n', start)) != std::string::npos; start = end + 1)
+    for (size_t end; (end = input.find('\n', start)) != std::string::npos;
+         start = end + 1)
         tokens.push_back(input.substr(start, end - start));
     tokens.push_back(input.substr(start));
     for (const std::string& token : tokens) {
         gk::cli::CommandToken command;
         std::string error, pattern, inline_frames;
-        if (gk::cli::is_command(token) && gk::cli::parse_command_token(token, command, error))
+        if (gk::cli::is_command(token) &&
+            gk::cli::parse_command_token(token, command, error))
             gk::did_you_mean(command.name, gk::cli::command_names());
-        if (gk::cli::frame_pattern(token, pattern, inline_frames))
-            gk::cli::substitute_frame(token, 42);
+        if (gk::frame_pattern(token, pattern, inline_frames))
+            gk::substitute_frame(token, 42);
         std::vector<int> frames;
-        if (token.size() < 64) gk::cli::parse_frames(token, frames, error);
+        if (token.size() < 64) gk::parse_frames(token, frames, error);
     }
     gk::cli::mark_token(tokens, int(tokens.size() / 2));
     return 0;

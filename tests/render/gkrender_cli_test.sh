@@ -28,6 +28,15 @@ expect_error "needs about .* GB" --res 65536x65536 -o "$work/a.exr"
 expect_error "no deep image or preview" --guides-only --res 8x8 --spp 1 -o "$work/a.exr" --deep "$work/d.exr"
 expect_error "leave nothing to write" --guides-only --no-guides --res 8x8 --spp 1 -o "$work/a.exr"
 expect_error "without '.'" --guides-only --layer-prefix View.Layer --res 8x8 --spp 1 -o "$work/a.exr"
+expect_error "no frame wildcard" --frames 1-3 --res 8x8 --spp 1 -o "$work/a.exr"
+expect_error "is a shot (frames 1-48)" --scene cloud-anim --res 8x8 --spp 1 -o "$work/a.exr"
+expect_error "--frames: frame range 'x' is not like" --frames x --res 8x8 --spp 1 -o "$work/a.####.exr"
+expect_error "unexpected argument 'stray'" stray -o "$work/a.exr"
+expect_error "--spp needs a value" --spp
+echo '{"medium": {"vdb": "seq.####.vdb"}, "render": {"frames": "1-2"}}' >"$work/seq.json"
+"$gkrender" --write-vdb "$work/seq.0001.vdb" -q || { echo "FAIL: --write-vdb"; failures=$((failures + 1)); }
+expect_error "frame 2 needs the VDB '.*seq.0002.vdb'" --scene "$work/seq.json" --res 8x8 --spp 1 -o "$work/a.####.exr"
+[ -e "$work/a.0001.exr" ] && { echo "FAIL: frame 1 written before frame 2's VDB was found missing"; failures=$((failures + 1)); }
 [ -e "$work/a.exr" ] && { echo "FAIL: an output was left behind"; failures=$((failures + 1)); }
 
 "$gkrender" --scene cloud --res 24x24 --spp 4 -q -o "$work/flat.exr" --deep "$work/deep.exr" \
@@ -64,6 +73,22 @@ if command -v oiiotool >/dev/null; then
     grep -qE "[ ,](direct|indirect|beauty_a)\.R|list: R," <<<"$list" && { echo "FAIL: --guides-only wrote light: $list"; failures=$((failures + 1)); }
     oiiotool "$work/guides.exr" --ch mask.Y,gradient.X,depth.Z "$work/flat.exr" --ch mask.Y,gradient.X,depth.Z \
         --diff >"$work/diff" 2>&1 || { echo "FAIL: --guides-only mask differs from a full render"; cat "$work/diff"; failures=$((failures + 1)); }
+fi
+# A frame rendered alone is the same frame of the sequence, bit for bit, and
+# the frames of a shot carry their number and the motion layers.
+"$gkrender" --scene cloud-anim --frames 1-3 --res 16x16 --spp 2 -q -o "$work/shot.####.exr" \
+    || { echo "FAIL: render a shot"; exit 1; }
+"$gkrender" --scene cloud-anim --frames 2 --res 16x16 --spp 2 -q -o "$work/alone.####.exr" \
+    || { echo "FAIL: render one frame"; exit 1; }
+if command -v oiiotool >/dev/null; then
+    oiiotool "$work/alone.0002.exr" "$work/shot.0002.exr" --diff >"$work/diff" 2>&1 \
+        || { echo "FAIL: frame 2 alone differs from frame 2 of the shot"; cat "$work/diff"; failures=$((failures + 1)); }
+    oiiotool "$work/shot.0001.exr" --ch R,G,B "$work/shot.0002.exr" --ch R,G,B --diff >/dev/null 2>&1 \
+        && { echo "FAIL: frames 1 and 2 are identical"; failures=$((failures + 1)); }
+    info=$(oiiotool --info -v "$work/shot.0003.exr")
+    grep -q "gkrender:frame: 3" <<<"$info" || { echo "FAIL: no gkrender:frame in frame 3"; failures=$((failures + 1)); }
+    grep -q "motion_prev.X" <<<"$info" || { echo "FAIL: no motion layers in a shot"; failures=$((failures + 1)); }
+    oiiotool --info -v "$work/flat.exr" | grep -q "motion_prev" && { echo "FAIL: motion layers in a still"; failures=$((failures + 1)); }
 fi
 [ $failures -eq 0 ] && echo "gkrender command line: all checks passed"
 exit $failures

@@ -230,10 +230,8 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
     for (int y : {7, 8})
         for (int x : {2, 3})
             texels[size_t(y * w + x)] = RGB(20);
-    Lights lights;
-    lights.environment.present  = true;
-    lights.environment.radiance = RGB(1);
-    lights.environment.map      = std::make_shared<EnvironmentMap>(w, h, texels);
+    const Lights lights = {std::make_shared<EnvironmentLight>(
+        RGB(1), std::make_shared<EnvironmentMap>(w, h, texels))};
     HomogeneousMedium medium(Box3(Vec3(-1), Vec3(1)), 2.0f, RGB(0.8f), 0.6f);
     PathSettings settings;
     PathSettings phase_only    = settings;
@@ -269,16 +267,18 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
 
 TEST_CASE("a constant map renders like the constant environment")
 {
-    SceneDesc constant = homogeneous_box_scene(1.5f, RGB(0.9f), 0.5f);
-    constant.lights.directional.push_back({Vec3(0, -1, 0), RGB(2)});
-    constant.lights.environment.radiance = RGB(0.3f, 0.4f, 0.5f);
-    constant.render.spp                  = 2048;
-    SceneDesc mapped                     = constant;
+    SceneDesc constant  = homogeneous_box_scene(1.5f, RGB(0.9f), 0.5f);
+    const auto sun      = std::make_shared<DirectionalLight>(Vec3(0, -1, 0), RGB(2));
+    const RGB sky       = RGB(0.3f, 0.4f, 0.5f);
+    constant.lights     = {sun, std::make_shared<EnvironmentLight>(sky)};
+    constant.render.spp = 2048;
+    SceneDesc mapped    = constant;
     // A map of ones, scaled by the same radiance.
-    mapped.lights.environment.map =
-        std::make_shared<EnvironmentMap>(16, 8, std::vector<RGB>(16 * 8, RGB(1)));
-    Film a = render(make_scene(constant), RenderOptions{0, false});
-    Film b = render(make_scene(mapped), RenderOptions{0, false});
+    mapped.lights = {sun, std::make_shared<EnvironmentLight>(
+                              sky, std::make_shared<EnvironmentMap>(
+                                       16, 8, std::vector<RGB>(16 * 8, RGB(1))))};
+    Film a        = render(make_scene(constant), RenderOptions{0, false});
+    Film b        = render(make_scene(mapped), RenderOptions{0, false});
     require_films_agree(a, b);
 }
 
@@ -290,13 +290,13 @@ TEST_CASE("a camera ray that misses the medium sees the map behind it")
     std::vector<RGB> texels(8 * 4, RGB(0));
     texels[2 * 8 + 0] =
         RGB(0.5f, 1, 2); // u in [0, 1/8), v in [0.5, 0.75): -Z, just below
-    texels[2 * 8 + 7]             = RGB(0.5f, 1, 2); // the other side of the seam
-    texels[1 * 8 + 0]             = RGB(0.5f, 1, 2); // and just above the horizon
-    texels[1 * 8 + 7]             = RGB(0.5f, 1, 2);
-    d.lights.environment.map      = std::make_shared<EnvironmentMap>(8, 4, texels);
-    d.lights.environment.radiance = RGB(2);
-    d.render.spp                  = 4;
-    Film film                     = render(make_scene(d), RenderOptions{0, false});
+    texels[2 * 8 + 7] = RGB(0.5f, 1, 2); // the other side of the seam
+    texels[1 * 8 + 0] = RGB(0.5f, 1, 2); // and just above the horizon
+    texels[1 * 8 + 7] = RGB(0.5f, 1, 2);
+    d.lights          = {std::make_shared<EnvironmentLight>(
+        RGB(2), std::make_shared<EnvironmentMap>(8, 4, texels))};
+    d.render.spp      = 4;
+    Film film         = render(make_scene(d), RenderOptions{0, false});
     REQUIRE(film_mean(film.plane(Aov::beauty), 0) == Approx(1));
     REQUIRE(film_mean(film.plane(Aov::beauty), 2) == Approx(4));
 }

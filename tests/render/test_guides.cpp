@@ -26,10 +26,9 @@ double correlation(const Film& f, Aov a, Aov b, int channel)
 /// A box lit by a sun shining the way the camera looks, with no sky.
 SceneDesc sunlit_box(float sigma_t, float albedo, float g)
 {
-    SceneDesc d          = homogeneous_box_scene(sigma_t, RGB(albedo), g);
-    d.lights.environment = {};
-    d.lights.directional = {{Vec3(0, 0, -1), RGB(2.0f)}};
-    d.render.spp         = 2;
+    SceneDesc d  = homogeneous_box_scene(sigma_t, RGB(albedo), g);
+    d.lights     = {std::make_shared<DirectionalLight>(Vec3(0, 0, -1), RGB(2.0f))};
+    d.render.spp = 2;
     return d;
 }
 
@@ -90,9 +89,9 @@ TEST_CASE("the direct guide follows an oblique sun's analytic single scattering"
     const float sigma_t = 0.8f, albedo = 0.9f, g = 0.2f;
     SceneDesc d = sunlit_box(sigma_t, albedo, g);
     const Vec3 w(0.6f, 0.0f, -0.8f);
-    d.lights.directional = {{w, RGB(2.0f)}};
-    d.camera             = telephoto_camera(1); // one pixel, its ray on the z axis
-    Film film            = render(make_scene(d), RenderOptions{0, false});
+    d.lights  = {std::make_shared<DirectionalLight>(w, RGB(2.0f))};
+    d.camera  = telephoto_camera(1); // one pixel, its ray on the z axis
+    Film film = render(make_scene(d), RenderOptions{0, false});
     // wo = +z (back to the camera), wi = -w (to the sun): cos theta = -(wo . wi).
     const double cos_theta = -(0.8);
     const double phase =
@@ -119,9 +118,9 @@ TEST_CASE("a sun from the side reaches the camera ray through the medium it cros
     base.medium.bounds = Box3(Vec3(-0.2f, -1, -1), Vec3(2, 1, 1));
     base.camera        = telephoto_camera(1); // one pixel, its ray on the z axis
     auto lit_towards   = [&](float x) {
-        SceneDesc d          = base;
-        d.lights.directional = {{Vec3(x, 0, 0), RGB(1.0f)}};
-        Film f               = render(make_scene(d), RenderOptions{0, false});
+        SceneDesc d = base;
+        d.lights    = {std::make_shared<DirectionalLight>(Vec3(x, 0, 0), RGB(1.0f))};
+        Film f      = render(make_scene(d), RenderOptions{0, false});
         return double(f.value(Aov::guide_direct, 0));
     };
     const double from_minus_x = lit_towards(+1), from_plus_x = lit_towards(-1);

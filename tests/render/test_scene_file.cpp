@@ -9,6 +9,8 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <openvdb/io/File.h>
 
+#include "render/lights/directional_light.h"
+#include "render/lights/environment_light.h"
 #include "render/medium.h"
 #include "render/procedural_scenes.h"
 #include "test_scenes.h"
@@ -63,10 +65,13 @@ TEST_CASE("every documented scene key is read as written")
     REQUIRE(d.medium.density_scale == 12);
     REQUIRE(d.medium.albedo.z == Approx(0.7f));
     REQUIRE(d.medium.g == Approx(0.3f));
-    REQUIRE(d.lights.directional.size() == 1);
-    REQUIRE(d.lights.directional[0].direction.y == Approx(-1.0f)); // normalised
-    REQUIRE(d.lights.environment.present);
-    REQUIRE(d.lights.environment.radiance.z == Approx(0.4f));
+    REQUIRE(d.lights.size() == 2);
+    auto sun = std::dynamic_pointer_cast<const DirectionalLight>(d.lights[0]);
+    auto sky = std::dynamic_pointer_cast<const EnvironmentLight>(d.lights[1]);
+    REQUIRE(sun);
+    REQUIRE(sun->direction().y == Approx(-1.0f)); // normalised
+    REQUIRE(sky);
+    REQUIRE(sky->scale().z == Approx(0.4f));
     REQUIRE(d.render.spp == 5);
     REQUIRE(d.render.max_depth == 77);
     REQUIRE(d.render.seed == 9);
@@ -148,26 +153,26 @@ TEST_CASE(
     const std::string mapped =
         R"({"type": "environment", "map": "test_scene_sky.exr", "radiance": [2, 2, 2]})";
     text.replace(text.find(constant), constant.size(), mapped);
+    // The map is found relative to the scene file, and scaled.
     SceneDesc d = load_scene_file(write_file("test_scene_dir/test_scene_map.json", text));
-    REQUIRE(d.lights.environment.map_path == "test_scene_dir/test_scene_sky.exr");
-    Scene scene = make_scene(d);
-    REQUIRE(scene.lights.environment.map);
-    REQUIRE(scene.lights.environment.eval(Vec3(0, 1, 0)).z ==
-            Approx(0.8f)); // scale * map
+    auto light  = std::dynamic_pointer_cast<const EnvironmentLight>(d.lights.at(1));
+    REQUIRE(light);
+    REQUIRE(light->has_map());
+    REQUIRE(light->escaped_radiance(Vec3(0, 1, 0)).z == Approx(0.8f)); // scale * map
 
-    // A second environment next to a map is an error: the map is sampled alone.
+    // A second environment next to a map is a second light, sampled on its own.
     std::string two = text;
     two.replace(two.find(mapped), mapped.size(), mapped + ", " + constant);
-    REQUIRE_THAT(error_of(write_file("test_scene_dir/test_scene_two_env.json", two)),
-                 Catch::Contains("lights[2]") && Catch::Contains("only one environment"));
+    REQUIRE(load_scene_file(write_file("test_scene_dir/test_scene_two_env.json", two))
+                .lights.size() == 3);
 
-    // A missing map file is an error naming it, from make_scene.
+    // A missing map file is an error naming the key and the file.
     std::string missing        = text;
     const std::string sky_name = "test_scene_sky.exr";
     missing.replace(missing.find(sky_name), sky_name.size(), "no_such_sky.exr");
-    SceneDesc m = load_scene_file(
-        write_file("test_scene_dir/test_scene_missing_map.json", missing));
-    REQUIRE_THROWS_WITH(make_scene(m), Catch::Contains("no_such_sky.exr"));
+    REQUIRE_THAT(
+        error_of(write_file("test_scene_dir/test_scene_missing_map.json", missing)),
+        Catch::Contains("lights[1].map") && Catch::Contains("no_such_sky.exr"));
 }
 
 TEST_CASE("a non-finite number in a scene is an error naming the key")
@@ -177,7 +182,8 @@ TEST_CASE("a non-finite number in a scene is an error naming the key")
     const std::string bright = "[3.0, 2.9, 2.7]";
     text.replace(text.find(bright), bright.size(), "[1e39, 2.9, 2.7]");
     CHECK_THAT(error_of(write_file("test_scene_inf_light.json", text)),
-               Catch::Contains("lights.irradiance") && Catch::Contains("must be finite"));
+               Catch::Contains("lights[0].irradiance") &&
+                   Catch::Contains("must be finite"));
 }
 
 TEST_CASE("a grid with a NaN or Inf voxel is refused, naming the voxel")

@@ -5,6 +5,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "render/lights/directional_light.h"
+#include "render/lights/environment_light.h"
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
 
@@ -33,7 +35,7 @@ inline SceneDesc homogeneous_box_scene(float sigma_t, const RGB& albedo, float g
     d.medium.density_scale = sigma_t;
     d.medium.albedo        = albedo;
     d.medium.g             = g;
-    d.lights.environment   = {RGB(1), true};
+    d.lights               = {std::make_shared<EnvironmentLight>(RGB(1))};
     d.render.spp           = 64;
     return d;
 }

@@ -76,8 +76,10 @@ TEST_CASE("a rotated medium seen by a camera rotated with it gives the same mask
     b.camera.position = place(a.camera.position);
     b.camera.target   = place(a.camera.target);
     b.camera.up       = rotate_y90(a.camera.up);
-    for (auto& light : b.lights.directional)
-        light.direction = rotate_y90(light.direction);
+    for (auto& light : b.lights)
+        if (auto sun = std::dynamic_pointer_cast<const DirectionalLight>(light))
+            light = std::make_shared<DirectionalLight>(rotate_y90(sun->direction()),
+                                                       sun->irradiance());
     RenderOptions options{0, false};
     options.guides = false;
     const Film fa = render(make_scene(a), options), fb = render(make_scene(b), options);

@@ -98,8 +98,7 @@ TEST_CASE("white furnace: an albedo-1 cloud under a uniform sky is the sky every
     d.medium.grid_data     = make_builtin_grid("cloud", 32);
     d.medium.density_scale = 8;
     d.medium.albedo        = RGB(1);
-    d.lights.directional.clear();
-    d.lights.environment = {RGB(0.7f), true};
+    d.lights               = {std::make_shared<EnvironmentLight>(RGB(0.7f))};
     d.camera.width = d.camera.height = 12;
     d.render.spp                     = 256;
     Film film                        = render(make_scene(d), RenderOptions{0, false});
@@ -122,7 +121,8 @@ TEST_CASE("a constant-density VDB renders like the equivalent homogeneous box")
     // a voxel, so the equivalent box is [-32.5, 31.5] voxels.
     const float voxel    = 1.0f / 32;
     SceneDesc grid_scene = homogeneous_box_scene(1.0f, RGB(0.9f), 0.3f);
-    grid_scene.lights.directional.push_back({Vec3(0, -1, 0), RGB(2)});
+    grid_scene.lights.push_back(
+        std::make_shared<DirectionalLight>(Vec3(0, -1, 0), RGB(2)));
     grid_scene.render.spp       = 2048;
     SceneDesc box_scene         = grid_scene;
     grid_scene.medium.type      = "vdb";

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace gk::cli {
+namespace gk {
 
 /// If `token` holds a frame wildcard, its printf form ("shot.%04d.exr") in
 /// `pattern`, any inline frame range in `inline_frames`, and true.
@@ -24,4 +24,4 @@ bool parse_frames(const std::string& description, std::vector<int>& frames,
 /// `token` with its wildcard replaced by `frame`, or `token` unchanged.
 std::string substitute_frame(const std::string& token, int frame);
 
-} // namespace gk::cli
+} // namespace gk

@@ -1,4 +1,4 @@
-#include "cli/frames.h"
+#include "common/frames.h"
 
 #include <algorithm>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
 
-namespace gk::cli {
+namespace gk {
 
 using namespace OIIO;
 
@@ -93,4 +93,4 @@ std::string substitute_frame(const std::string& token, int frame)
     return Strutil::sprintf(pattern.c_str(), frame);
 }
 
-} // namespace gk::cli
+} // namespace gk

@@ -1,0 +1,47 @@
+// A value keyed over the frames of a shot: piecewise linear between keys,
+// held before the first key and after the last (docs/scene-format.md,
+// "Animation"). Linear keeps a motion AOV exact between keys; a smooth path
+// is written as one key per frame.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+namespace gk {
+
+template <typename T>
+class Keyframes {
+public:
+    Keyframes() = default;
+    explicit Keyframes(const T& constant) { keys_.push_back({0.0, constant}); }
+
+    /// Appends a key; frames must be given in increasing order (the scene
+    /// reader checks).
+    void add(double frame, const T& value) { keys_.push_back({frame, value}); }
+    void clear() { keys_.clear(); }
+
+    bool empty() const { return keys_.empty(); }
+    bool animated() const { return keys_.size() > 1; }
+    double last_frame() const { return keys_.back().first; }
+    size_t size() const { return keys_.size(); }
+    double frame(size_t k) const { return keys_[k].first; }
+
+    /// The value at `frame`. Requires a key.
+    T at(double frame) const
+    {
+        if (frame <= keys_.front().first) return keys_.front().second;
+        for (size_t k = 1; k < keys_.size(); ++k)
+            if (frame < keys_[k].first) {
+                const auto& [f0, v0] = keys_[k - 1];
+                const auto& [f1, v1] = keys_[k];
+                const float t        = float((frame - f0) / (f1 - f0));
+                return v0 + (v1 - v0) * t;
+            }
+        return keys_.back().second;
+    }
+
+private:
+    std::vector<std::pair<double, T>> keys_;
+};
+
+} // namespace gk

@@ -1,0 +1,34 @@
+// Light from every direction at infinity: a constant radiance, or a lat-long
+// map times a scale. A constant is sampled uniformly over the sphere (its
+// exact importance), a map by its own importance (environment_map.h).
+#pragma once
+
+#include "light.h"
+#include "render/environment_map.h"
+
+namespace gk {
+
+class EnvironmentLight final : public Light {
+public:
+    /// `map` may be null: then the radiance is constant.
+    explicit EnvironmentLight(const RGB& radiance,
+                              std::shared_ptr<const EnvironmentMap> map = nullptr);
+
+    const RGB& scale() const { return radiance_; }
+    bool has_map() const { return map_ != nullptr; }
+
+    bool is_delta() const override { return false; }
+    LightSample sample_incident(const Vec3& p, float u1, float u2) const override;
+    float pdf_incident(const Vec3& wi) const override;
+    RGB escaped_radiance(const Vec3& w) const override;
+    /// Six beams, one per cube face: the radiance integrated over the face's
+    /// solid angle, travelling inwards.
+    std::vector<LightDirection> as_directions() const override;
+    std::shared_ptr<const Light> at_frame(double frame) const override;
+
+private:
+    RGB radiance_; // the constant radiance, or the scale of the map
+    std::shared_ptr<const EnvironmentMap> map_;
+};
+
+} // namespace gk
