@@ -30,8 +30,9 @@ const std::vector<std::string> kOtherLayerModifiers = {
     "depth",           "optical_depth"};
 
 const std::vector<std::string> kDenoiseModifiers = [] {
-    std::vector<std::string> m = {"filter", "preset",   "color", "direct",     "indirect",
-                                  "mask",   "gradient", "alpha", "colorspace", "xyz"};
+    std::vector<std::string> m = {"filter",     "preset", "color",    "direct",
+                                  "indirect",   "mask",   "gradient", "alpha",
+                                  "colorspace", "xyz",    "frames"};
     m.insert(m.end(), kOtherLayerModifiers.begin(), kOtherLayerModifiers.end());
     return m;
 }();
@@ -97,6 +98,26 @@ std::string modifier(const Invocation& inv, const std::string& name,
     auto it = inv.command.modifiers.find(name);
     return it == inv.command.modifiers.end() ? fallback : it->second;
 }
+
+/// A whole-number modifier in [lo, hi]; anything else is an error naming it.
+bool modifier_int(Session& s, const Invocation& inv, const std::string& name,
+                  int fallback, int lo, int hi, int& value)
+{
+    value               = fallback;
+    const std::string v = modifier(inv, name);
+    if (v.empty()) return true;
+    long long parsed     = 0;
+    const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), parsed);
+    if (ec == std::errc() && end == v.data() + v.size() && parsed >= lo && parsed <= hi) {
+        value = int(parsed);
+        return true;
+    }
+    return s.fail(inv.token, format("{}: '{}={}' must be a whole number in {}..{}",
+                                    inv.command.name, name, v, lo, hi));
+}
+
+/// The most frames --denoise:frames= takes on each side.
+constexpr int kMaxWindow = 8;
 
 // --- stack and I/O ----------------------------------------------------------
 
@@ -421,6 +442,11 @@ bool action_denoise(Session& s, const Invocation& inv)
     if (s.stack.empty())
         return s.fail(inv.token, "--denoise has no image to denoise: the stack is empty");
     if (!denoise_params(s, inv, params)) return false;
+    int window = 0;
+    if (!modifier_int(s, inv, "frames", 0, 0, kMaxWindow, window)) return false;
+    if (window > 0 &&
+        !s.frame_window(s.stack.back(), window, inv.token, params.earlier, params.later))
+        return false;
     bool ok = apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
         return denoise(dst, *in[0].buf, params, {}, s.options.threads);
     });

@@ -42,7 +42,7 @@ void Session::note(const std::string& message)
         std::fprintf(stderr, "gkdenoise: %s\n", message.c_str());
 }
 
-bool Session::push_file(const std::string& filename, int token)
+bool Session::read_file(const std::string& filename, int token, StackImage& image)
 {
     auto buf = std::make_shared<ImageBuf>(filename);
     // An image that cannot fit is refused with the figure, not std::bad_alloc.
@@ -59,14 +59,72 @@ bool Session::push_file(const std::string& filename, int token)
     }
     if (!buf->read(0, 0, /*force=*/true))
         return fail(token, format("cannot read '{}': {}", filename, buf->geterror()));
-    StackImage image{buf, {}, filename, token};
+    image                   = StackImage{buf, {}, filename, token};
     const ImageSpec& native = buf->nativespec();
     for (int c = 0; c < native.nchannels; ++c)
         image.formats[native.channel_name(c)] = native.channelformat(c);
     note(format("read {} ({}x{}, {} channels)", filename, native.width, native.height,
                 native.nchannels));
+    return true;
+}
+
+bool Session::push_file(const std::string& filename, int token)
+{
+    StackImage image;
+    if (auto cached = window_cache_.find(filename); cached != window_cache_.end()) {
+        cached->second.used = true;
+        image               = cached->second.image;
+        image.token         = token;
+    } else if (!read_file(filename, token, image)) {
+        return false;
+    } else if (windowed_) {
+        window_cache_[filename] = {image, true};
+    }
     stack.push_back(std::move(image));
     return true;
+}
+
+bool Session::frame_window(const StackImage& image, int k, int token,
+                           std::vector<std::shared_ptr<const ImageBuf>>& earlier,
+                           std::vector<std::shared_ptr<const ImageBuf>>& later)
+{
+    std::string pattern, inline_range;
+    const std::string& source = args_[size_t(image.token)];
+    if (!sequence_ || is_command(source) || !frame_pattern(source, pattern, inline_range))
+        return fail(token, format("--denoise:frames={} filters across the frames of a "
+                                  "shot: read the image from a sequence (shot.####.exr) "
+                                  "and give --frames; '{}' is not one",
+                                  k, image.label));
+    windowed_ = true;
+    // This frame's own file is the next frames' neighbour: keep it too.
+    if (!window_cache_.count(image.label)) window_cache_[image.label] = {image, true};
+    for (int side : {-1, 1}) {
+        auto& frames = side < 0 ? earlier : later;
+        for (int step = 1; step <= k; ++step) {
+            const std::string file = substitute_frame(source, frame_ + side * step);
+            auto cached            = window_cache_.find(file);
+            if (cached == window_cache_.end()) {
+                if (!Filesystem::exists(file)) break; // an end of the shot
+                StackImage read;
+                if (!read_file(file, token, read)) return false;
+                cached = window_cache_.emplace(file, CachedFrame{read, false}).first;
+            }
+            cached->second.used = true;
+            frames.push_back(cached->second.image.buf);
+        }
+    }
+    note(format("frame {}: a window of {} frame(s) before and {} after", frame_,
+                earlier.size(), later.size()));
+    return true;
+}
+
+void Session::evict_window()
+{
+    for (auto it = window_cache_.begin(); it != window_cache_.end();)
+        if (!it->second.used)
+            it = window_cache_.erase(it);
+        else
+            (it++)->second.used = false;
 }
 
 bool Session::pop(int n, int token, const std::string& who, std::vector<StackImage>& out)
@@ -310,6 +368,7 @@ int Session::run()
         if (!run_frame(frame_tokens(frame))) return 1;
         if (stopped_) return 0;
         warn_unused();
+        evict_window();
     }
     if (options.runstats) {
         // The true peak (ru_maxrss, kB on Linux); Sysutil::memory_used is the

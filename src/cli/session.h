@@ -61,8 +61,16 @@ public:
     void warn(const std::string& message);
     void note(const std::string& message); // only with -v
 
-    /// Reads `filename` and pushes it.
+    /// Reads `filename` and pushes it (from the frame window's cache if there).
     bool push_file(const std::string& filename, int token);
+
+    /// --denoise:frames=K: up to K frames before and after this one of the
+    /// sequence `image` was read from, nearest first, each read once per run
+    /// and kept only while a window needs it. The window stops at the first
+    /// frame whose file is missing (the ends of the shot).
+    bool frame_window(const StackImage& image, int k, int token,
+                      std::vector<std::shared_ptr<const OIIO::ImageBuf>>& earlier,
+                      std::vector<std::shared_ptr<const OIIO::ImageBuf>>& later);
     void push(StackImage image) { stack.push_back(std::move(image)); }
     /// Pops `n` images (bottom first in the result), or fails naming `who`.
     bool pop(int n, int token, const std::string& who, std::vector<StackImage>& out);
@@ -81,6 +89,15 @@ public:
     void stop() { stopped_ = true; }
 
 private:
+    /// A file read for a frame window, kept while some frame's window has it.
+    struct CachedFrame {
+        StackImage image;
+        bool used = false; // by the frame being run
+    };
+    bool read_file(const std::string& filename, int token, StackImage& out);
+    /// After a frame: drops the files its window did not use.
+    void evict_window();
+
     bool run_frame(const std::vector<std::string>& tokens);
     /// The frame numbers of a sequence (sequence_ set), or nothing.
     bool frame_list(std::vector<int>& frames);
@@ -97,6 +114,8 @@ private:
     bool stopped_  = false;
     bool sequence_ = false; // the command line has frame wildcards
     int frame_     = -1;    // frame number being run, -1 without a sequence
+    bool windowed_ = false; // a --denoise:frames window is in use
+    std::map<std::string, CachedFrame> window_cache_; // file name -> image
 };
 
 } // namespace gk::cli

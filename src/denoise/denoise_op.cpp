@@ -16,6 +16,7 @@
 #include "denoise/deep_redistribute.h"
 #include "denoise/input_checks.h"
 #include "denoise/renderer_presets.h"
+#include "denoise/temporal_window.h"
 
 namespace gk {
 
@@ -30,7 +31,8 @@ struct FilterSetup {
     const FilterPlugin* chosen    = nullptr;
     const FilterPlugin* bilateral = nullptr; // null: the chosen covers every pixel
     std::vector<double> chosen_values, bilateral_values;
-    int radius = -1; // -1: the chosen filter has no radius parameter
+    int radius    = -1;    // -1: the chosen filter has no radius parameter
+    bool temporal = false; // a window of neighbouring frames (frames=K)
 };
 
 std::string image_label(const ImageBuf& src)
@@ -83,6 +85,9 @@ std::vector<std::pair<std::string, bool>> needed_layers(const FilterSetup& setup
     add("indirect", false);
     add("direct", false);
     if (setup.bilateral) add("mask", true);
+    if (setup.temporal)
+        for (const std::string& name : temporal_guide_layers())
+            add(name, true);
     return needed;
 }
 
@@ -515,6 +520,62 @@ bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
     return true;
 }
 
+/// The lights whose half buffers and variance `plugin` reads: those the
+/// temporal window averages.
+std::vector<std::string> window_lights(const FilterPlugin& plugin)
+{
+    std::set<std::string> reads;
+    for (const gkd_layer_desc& l : plugin.inputs())
+        reads.insert(l.name);
+    std::vector<std::string> lights;
+    for (const char* light : {"direct", "indirect"})
+        if (reads.count(std::string(light) + "_a") &&
+            reads.count(std::string(light) + "_b") &&
+            reads.count(std::string(light) + "_variance"))
+            lights.push_back(light);
+    return lights;
+}
+
+/// --denoise:frames=K: each neighbour read like this frame (the same layers,
+/// the same size), then the half buffers averaged over the window.
+bool average_over_window(const FilterSetup& filters, const ROI& roi,
+                         const DenoiseParams& params, Inputs& inputs, std::string& error)
+{
+    std::vector<Inputs> frames;
+    for (const auto* side : {&params.earlier, &params.later})
+        for (const auto& frame : *side) {
+            const std::string label = image_label(*frame);
+            const ImageSpec& spec   = frame->spec();
+            if (frame->deep() || spec.width != inputs.width ||
+                spec.height != inputs.height || !frame->roi().contains(roi)) {
+                error = format("{} cannot be in this frame's window: every frame must be "
+                               "a flat {}x{} image",
+                               label, inputs.width, inputs.height);
+                return false;
+            }
+            LayerChannels channels;
+            if (!locate_layers(spec, params, filters, channels, error)) {
+                error = label + " " + error;
+                return false;
+            }
+            frames.emplace_back();
+            read_inputs(*frame, roi, channels, params, label, frames.back());
+        }
+    std::vector<const FrameLayers*> earlier, later;
+    for (size_t i = 0; i < frames.size(); ++i)
+        (i < params.earlier.size() ? earlier : later).push_back(&frames[i].layers);
+    const TemporalReport report =
+        average_window(inputs.layers, earlier, later, inputs.width, inputs.height,
+                       half_buffer_lights(window_lights(*filters.chosen)));
+    if (params.note)
+        params.note(format("temporal window: {} before, {} after; {:.1f}% of the "
+                           "neighbours' samples kept",
+                           earlier.size(), later.size(),
+                           100.0 * double(report.samples_kept) /
+                               double(std::max(1LL, report.samples_offered))));
+    return true;
+}
+
 /// The chosen filter where it applies and, for the paper's filters, the
 /// bilateral elsewhere (each runs only if some pixel needs it), blended by
 /// the mask: the filtered light layers, by name.
@@ -605,6 +666,14 @@ void add_denoise_metadata(ImageSpec& meta, const FilterSetup& filters,
                        format("bilateral {}", describe_params(fb, fb_values)));
     }
     meta.attribute("gkdenoise:colorspace", space);
+}
+
+/// The frames of the window, before and after this one: "2,2".
+void add_window_metadata(ImageSpec& meta, const DenoiseParams& params)
+{
+    if (!params.earlier.empty() || !params.later.empty())
+        meta.attribute("gkdenoise:window",
+                       format("{},{}", params.earlier.size(), params.later.size()));
 }
 
 /// Layer names from the preset asked for, or from the renderer whose
@@ -723,6 +792,12 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     if (!apply_preset(spec, label, params, error)) return fail_plain(error);
     if (!setup_filters(params, filter_name(spec, params, label), filters, error))
         return fail_plain(error);
+    filters.temporal = !params.earlier.empty() || !params.later.empty();
+    if (filters.temporal && window_lights(*filters.chosen).empty())
+        return fail_plain(
+            format("--denoise:frames averages half buffers over the frames, "
+                   "and filter '{}' reads none: use filter={}",
+                   filters.chosen->name(), kDefaultFilter));
     if (!locate_layers(spec, params, filters, channels, error)) return fail(error);
     if (!check_window(filters, roi, error) ||
         !params.color->image_colorspace(params.colorspace,
@@ -736,6 +811,8 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     ProgressBar progress("gkdenoise: denoising", 100, params.progress);
     Inputs inputs;
     read_inputs(*in, roi, channels, params, label, inputs);
+    if (filters.temporal && !average_over_window(filters, roi, params, inputs, error))
+        return fail_plain(error);
     progress.advance(5);
     std::map<std::string, std::vector<float>> filtered;
     if (!filter_frame(filters, inputs, params, space, xyz_space, nthreads, progress,
@@ -745,6 +822,7 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     if (!assemble(out, *in, roi, channels, inputs, filtered, params, nthreads, error))
         return fail_plain(error);
     add_denoise_metadata(out.specmod(), filters, space);
+    add_window_metadata(out.specmod(), params);
     if (src.deep() && !back_to_deep(out, src, *in, channels.color, nthreads, error))
         return fail_plain(error);
     progress.advance(5);

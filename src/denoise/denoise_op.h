@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -56,6 +57,9 @@ struct DenoiseParams {
     std::function<void(const std::string&)> warn; // warnings (e.g. NaN repair)
     std::function<void(const std::string&)> note; // what was chosen (verbose)
     bool progress = false;                        // progress bar on a terminal
+    /// --denoise:frames=K: neighbouring frames of the shot, nearest first
+    /// (temporal_window.h). Empty: the spatial filter alone, exactly.
+    std::vector<std::shared_ptr<const OIIO::ImageBuf>> earlier, later;
 };
 
 /// --denoise's default filter, and the one it falls back to for inputs

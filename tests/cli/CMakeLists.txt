@@ -7,7 +7,8 @@ add_executable(gk_cli_tests
     test_gkdenoise_errors.cpp
     test_oiiotool_equivalence.cpp
     test_production_renders.cpp
-    test_support.cpp)
+    test_support.cpp
+    test_temporal.cpp)
 target_link_libraries(gk_cli_tests PRIVATE gk_catch_main gk_cli)
 # The tests run the real program, with the plugins and the shipped OCIO config
 # where an install would have them (build/lib/gkdenoise/plugins, build/share).
