@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/timer.h>
@@ -369,6 +370,10 @@ int Session::run()
         if (stopped_) return 0;
         warn_unused();
         evict_window();
+        // OIIO's shared ImageCache keeps every file it opened (handles, specs,
+        // tiles); pixels we hold are our own copies, so drop it between
+        // frames and memory stays flat over a shot.
+        ImageCache::create(/*shared=*/true)->invalidate_all(/*force=*/true);
     }
     if (options.runstats) {
         // The true peak (ru_maxrss, kB on Linux); Sysutil::memory_used is the

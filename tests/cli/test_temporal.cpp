@@ -215,3 +215,23 @@ TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
             .output,
         Catch::Contains("'frames=x' must be a whole number"));
 }
+
+TEST_CASE("--denoise:frames keeps only the window in memory", "[binary]")
+{
+    // 96x96 frames hold 2 MB of layers each: were every frame kept, 48 of
+    // them would add about 100 MB to the peak of a 5-frame run.
+    const std::string shot = test::scratch("memory_shot.####.exr");
+    REQUIRE(test::gkrender("--res 96x96 --spp 2 --frames 1-48 -o " + shot).status == 0);
+    auto peak_mb = [&](const std::string& frames) {
+        const test::RunResult r =
+            test::gkdenoise("-q --runstats " + test::scratch("memory_shot.#.exr") +
+                            " --denoise:frames=2 -o " + test::scratch("memory_dn.#.exr") +
+                            " --frames " + frames);
+        INFO(r.output);
+        REQUIRE(r.status == 0);
+        return std::stod(r.output.substr(r.output.rfind("peak memory ") + 12));
+    };
+    const double five = peak_mb("1-5"), all = peak_mb("1-48");
+    INFO("peak memory: 5 frames " << five << " MB, 48 frames " << all << " MB");
+    CHECK(all <= 1.1 * five);
+}
