@@ -145,6 +145,53 @@ def write_strips(rows, diff_rows, png, diff_png):
     Image.fromarray(sheet([[grey(e) for e in row] for row in diff_rows])).save(diff_png)
 
 
+def section(results, command):
+    """docs/results.md's "Animation" section, from this run's numbers."""
+    L = ["## Animation", "",
+         "The built-in shot `cloud-anim` (docs/scene-format.md): %s, frames %d-%d, the cloud evolving under a"
+         " 24-degree orbit. Each method against two independent references of %d spp each, with"
+         " reference-noise-free estimates (the references' own noise, RMS %.2f each, does not count). The"
+         " temporal error is the RMS over pixels and frames of (d_t - d_t-1) - (r_t - r_t-1), frame t-1"
+         " reprojected onto frame t along `motion_prev`. Ours, temporal, is `--denoise:frames=%d`. Time per"
+         " frame is the wall time of the whole run over the frames (%d threads, this shared 2-core machine;"
+         " OIDN is pyoidn's call alone, ours includes reading and writing the EXRs). Made by `%s`."
+         % (results["res"], results["frames"][0], results["frames"][1], results["ref_spp"],
+            results["reference_noise"], results["window"], results["threads"], command), ""]
+    for spp, row in results["spp"].items():
+        L += ["### %s spp" % spp, "", "| method | per-frame RMS (Lab) | temporal error (Lab) | s / frame |",
+              "|---|---|---|---|"]
+        for m in METHODS:
+            t = row[m]["seconds_per_frame"]
+            L.append("| %s | %.3f | %.3f | %s |" % (LABEL[m], row[m]["rms"], row[m]["temporal"],
+                                                   "%.3f" % t if t else "-"))
+        te = row["temporal"]["temporal"] / row["oidn"]["temporal"]
+        rms = row["temporal"]["rms"] / row["spatial"]["rms"]
+        cost = row["temporal"]["seconds_per_frame"] / row["spatial"]["seconds_per_frame"]
+        L += ["", "Targets (issue 10): temporal error %.2fx OIDN's (target <= 0.5: %s); per-frame RMS %.2fx the"
+              " spatial filter's (target <= 1: %s); time per frame %.2fx the spatial filter's (target <= 2: %s)."
+              % (te, "met" if te <= 0.5 else "missed", rms, "met" if rms <= 1 else "missed",
+                 cost, "met" if cost <= 2 else "missed"), "",
+              "Frames %s, top to bottom: noisy, OIDN, ours spatial, ours temporal, reference; then the change"
+              " from the frame before (reprojected), |d_t - d_t-1| in Delta E, black 0 to white 10, in the same"
+              " order:" % results["strip"], "",
+              "![frames](results/animation_strip_%sspp.png)" % spp, "",
+              "![changes](results/animation_strip_diff_%sspp.png)" % spp, ""]
+    return "\n".join(L) + "\n"
+
+
+def splice_section(results_md, text):
+    """Replaces the Animation section of results.md, or adds it before the run-time section."""
+    md = results_md.read_text() if results_md.exists() else ""
+    start = md.find("## Animation\n")
+    if start >= 0:
+        end = md.find("\n## ", start + 1)
+        md = md[:start] + text + (md[end + 1:] if end >= 0 else "")
+    else:
+        at = md.find("## Run time of this reproduction")
+        md = md[:at] + text + "\n" + md[at:] if at >= 0 else md + "\n" + text
+    results_md.write_text(md)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", required=True, type=Path)
@@ -182,7 +229,7 @@ def main():
     log("reference noise (RMS of one reference): %.3f" % ref_noise)
 
     strip = [f for f in frames if args.strip and int(args.strip.split("-")[0]) <= f <= int(args.strip.split("-")[1])]
-    results = {"res": args.res, "frames": [args.first, args.last], "ref_spp": args.ref_spp,
+    results = {"res": args.res, "frames": [args.first, args.last], "ref_spp": args.ref_spp, "strip": args.strip,
                "window": args.window, "reference_noise": ref_noise, "threads": args.threads, "spp": {}}
     for spp in [int(s) for s in args.spp.split(",")]:
         noisy = work / ("noisy_%s_%d.####.exr" % (args.res, spp))
@@ -218,6 +265,9 @@ def main():
     results_path.write_text(json.dumps(results, indent=1) + "\n")
     if args.docs:
         shutil.copy2(results_path, args.root / "docs" / "results" / "animation.json")
+        text = section(results, "scripts/measure-flicker --docs")
+        (args.root / "docs" / "results" / "animation.md").write_text(text)
+        splice_section(args.root / "docs" / "results.md", text)
     print(json.dumps(results, indent=1))
 
 

@@ -1404,6 +1404,12 @@ def write_results(path, args, res, info, sweeps, check, figs, timings, scenes, s
     a("![E vs spp](results/refnoisefree_vs_spp.png)")
     a("")
 
+    # scripts/measure-flicker's section, kept across reproductions
+    animation = path.parent / "results" / "animation.md"
+    if animation.exists():
+        L.extend(animation.read_text().rstrip("\n").split("\n"))
+        a("")
+
     # timings
     a("## Run time of this reproduction")
     a("")

@@ -27,7 +27,7 @@ namespace {
 const std::vector<std::string> kOtherLayerModifiers = {
     "direct_a",        "direct_b",          "indirect_a",   "indirect_b",
     "direct_variance", "indirect_variance", "guide_direct", "guide_indirect",
-    "depth",           "optical_depth"};
+    "depth",           "optical_depth",     "motion_prev",  "motion_next"};
 
 const std::vector<std::string> kDenoiseModifiers = [] {
     std::vector<std::string> m = {"filter",     "preset", "color",    "direct",
@@ -821,10 +821,18 @@ Examples:
   mask= (a layer, or one channel such as ViewLayer.Combined.A) gradient=
   alpha=, and for the volume filter direct_a= direct_b= indirect_a=
   indirect_b= direct_variance= indirect_variance= guide_direct=
-  guide_indirect=; colorspace= (default: the file's oiio:ColorSpace, else
+  guide_indirect= (and motion_prev= motion_next= for frames=); colorspace= (default: the file's oiio:ColorSpace, else
   scene_linear); xyz= (only if the config lacks the cie_xyz_d65_interchange
   role). Each filtered light layer replaces its part of the colour, so light
   the layers do not hold (background, surfaces) is kept.
+  frames=K (0..8, default 0): for a shot read as a sequence with --frames,
+  average each frame's half buffers with up to K frames before and after,
+  reprojected along gkrender's motion layers, rejecting what does not match
+  (docs/denoiser.md); K = 0 is the spatial filter alone.
+
+Shots:
+  gkrender --scene cloud-anim --frames 1-48 --spp 16 -o shot.####.exr
+  gkdenoise shot.####.exr --denoise:frames=2 -o shot_dn.####.exr --frames 1-48
 
 Production renders:
   gkdenoise cycles.exr --denoise -o cycles_dn.exr     (preset from the header)

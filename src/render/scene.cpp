@@ -343,8 +343,7 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
 
 /// A light's colour: finite and >= 0 (NaN passes `>= 0`, and an infinite
 /// irradiance renders NaN pixels).
-RGB read_light_colour(ObjectReader& r, const std::string& path, const char* key,
-                      const RGB& fallback)
+RGB read_light_colour(ObjectReader& r, const char* key, const RGB& fallback)
 {
     RGB c = fallback;
     r.read_rgb(key, c);
@@ -357,8 +356,7 @@ RGB read_light_colour(ObjectReader& r, const std::string& path, const char* key,
 
 /// "direction": [x, y, z], or keys: "direction": [{"frame": 1, "value": [x,
 /// y, z]}, ...] in increasing frames, no two consecutive ones opposite.
-Keyframes<Vec3> read_light_directions(ObjectReader& r, const std::string& path,
-                                      const std::string& file)
+Keyframes<Vec3> read_light_directions(ObjectReader& r, const std::string& file)
 {
     const std::string key_path = r.key_path("direction");
     auto checked               = [&](const Vec3& d) {
@@ -387,18 +385,18 @@ Keyframes<Vec3> read_light_directions(ObjectReader& r, const std::string& path,
     return keys;
 }
 
-std::shared_ptr<const Light>
-read_directional_light(ObjectReader& r, const std::string& path, const std::string& file)
+std::shared_ptr<const Light> read_directional_light(ObjectReader& r,
+                                                    const std::string& file)
 {
-    Keyframes<Vec3> directions = read_light_directions(r, path, file);
-    const RGB irradiance       = read_light_colour(r, path, "irradiance", RGB(1));
+    Keyframes<Vec3> directions = read_light_directions(r, file);
+    const RGB irradiance       = read_light_colour(r, "irradiance", RGB(1));
     return std::make_shared<DirectionalLight>(std::move(directions), irradiance);
 }
 
-std::shared_ptr<const Light>
-read_environment_light(ObjectReader& r, const std::string& path, const std::string& file)
+std::shared_ptr<const Light> read_environment_light(ObjectReader& r,
+                                                    const std::string& file)
 {
-    const RGB radiance = read_light_colour(r, path, "radiance", RGB(1));
+    const RGB radiance = read_light_colour(r, "radiance", RGB(1));
     std::string map;
     r.read("map", map);
     if (map.empty()) return std::make_shared<EnvironmentLight>(radiance);
@@ -413,8 +411,7 @@ read_environment_light(ObjectReader& r, const std::string& path, const std::stri
 }
 
 /// The parser entry of each light type.
-using LightReader = std::shared_ptr<const Light> (*)(ObjectReader&, const std::string&,
-                                                     const std::string&);
+using LightReader = std::shared_ptr<const Light> (*)(ObjectReader&, const std::string&);
 const std::vector<std::pair<std::string, LightReader>>& light_readers()
 {
     static const std::vector<std::pair<std::string, LightReader>> readers = {
@@ -444,7 +441,7 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
             r.fail(path + ".type",
                    format("'{}' is not a light type ({}){}", type,
                           OIIO::Strutil::join(types, ", "), did_you_mean(type, types)));
-        lights.push_back(reader(r, path, file));
+        lights.push_back(reader(r, file));
     }
 }
 
@@ -699,7 +696,7 @@ Scene make_scene(const SceneDesc& desc)
         }
     };
     return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(), desc.lights,
-                 desc.render};
+                 desc.render, {}};
 }
 
 Affine TransformKeys::at(double frame) const
