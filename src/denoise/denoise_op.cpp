@@ -158,6 +158,9 @@ bool locate_layers(const ImageSpec& spec, const DenoiseParams& params,
                           "production renders lack: render it with gkrender for the same "
                           "VDB and camera, or use filter={}, which needs none",
                           setup.chosen->name(), kPlainFilter);
+        if (std::find(roles.begin(), roles.end(), "motion_prev") != roles.end())
+            hint += "; frames= reprojects along the motion layers gkrender writes for the "
+                    "frames of a shot: render them with gkrender --frames";
         problems.insert(problems.begin(),
                         format("has no layer {} (layers: {}); pass {}{}{}",
                                Strutil::join(absent, ", "), layers_present(spec),
