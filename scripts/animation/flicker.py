@@ -188,7 +188,7 @@ def splice_section(results_md, text):
         md = md[:start] + text + (md[end + 1:] if end >= 0 else "")
     else:
         at = md.find("## Run time of this reproduction")
-        md = md[:at] + text + "\n" + md[at:] if at >= 0 else md + "\n" + text
+        md = md[:at] + text + md[at:] if at >= 0 else md + "\n" + text
     results_md.write_text(md)
 
 
