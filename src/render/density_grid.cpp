@@ -4,8 +4,14 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <mutex>
+
 #include <nanovdb/util/OpenToNanoVDB.h>
 #include <openvdb/io/File.h>
+#include <openvdb/tools/Count.h>
+#include <openvdb/tree/LeafManager.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
@@ -30,6 +36,45 @@ int floor_div(int a, int b)
     return a >= 0 ? a / b : -((-a + b - 1) / b);
 }
 
+using LeafManager = openvdb::tree::LeafManager<const openvdb::FloatTree>;
+
+/// The tile values above the leaf level (constant regions of the tree); the
+/// leaves' voxels are visited in parallel, leaf by leaf.
+openvdb::FloatGrid::ValueAllCIter tiles_of(const openvdb::FloatGrid& grid)
+{
+    auto it = grid.cbeginValueAll();
+    it.setMaxDepth(it.getLeafDepth() - 1);
+    return it;
+}
+
+/// The first (in z, y, x order) active voxel or tile that is not finite: NaN
+/// compares false and would slip through min/max; Inf would make a majorant
+/// no free-flight step can cross.
+void check_finite(const openvdb::FloatGrid& grid)
+{
+    std::mutex mutex;
+    bool found = false;
+    openvdb::Coord first;
+    float bad   = 0;
+    auto record = [&](const openvdb::Coord& c, float value) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!found || c < first) first = c, bad = value, found = true;
+    };
+    LeafManager leaves(grid.tree());
+    tbb::parallel_for(leaves.leafRange(), [&](const LeafManager::LeafRange& range) {
+        for (auto leaf = range.begin(); leaf; ++leaf)
+            for (auto v = leaf->cbeginValueOn(); v; ++v)
+                if (!std::isfinite(*v)) record(v.getCoord(), *v);
+    });
+    for (auto tile = tiles_of(grid); tile; ++tile)
+        if (tile.isValueOn() && !std::isfinite(*tile)) record(tile.getCoord(), *tile);
+    if (found)
+        throw std::runtime_error(format(
+            "grid '{}' has a non-finite density ({}) at voxel {}: densities must be "
+            "finite numbers >= 0",
+            grid.getName(), bad, first.asVec3i()));
+}
+
 } // namespace
 
 DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
@@ -38,16 +83,9 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
     if (active.empty())
         throw std::runtime_error(
             format("grid '{}' has no active voxels", grid.getName()));
-    // NaN compares false and would slip through min/max; Inf would make a
-    // majorant no free-flight step can cross.
-    for (auto value = grid.cbeginValueOn(); value; ++value)
-        if (!std::isfinite(*value))
-            throw std::runtime_error(format(
-                "grid '{}' has a non-finite density ({}) at voxel {}: densities must be "
-                "finite numbers >= 0",
-                grid.getName(), *value, value.getCoord().asVec3i()));
-    float min_value = 0, max_value = 0;
-    grid.evalMinMax(min_value, max_value);
+    check_finite(grid);
+    const openvdb::math::MinMax<float> range = openvdb::tools::minMax(grid.tree());
+    const float min_value = range.min(), max_value = range.max();
     if (min_value < 0)
         throw std::runtime_error(
             format("grid '{}' has negative density {} (densities must be >= 0)",
@@ -99,10 +137,7 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
     // voxel v bounds cells ceil((v-8)/8) = floor((v-1)/8) .. floor((v+1)/8).
     // All values, active or not: trilinear lookups read inactive voxels too,
     // and a file may store non-background values in them.
-    for (auto it = grid.cbeginValueAll(); it; ++it) {
-        float value = *it;
-        if (value <= 0) continue;
-        openvdb::CoordBBox box = it.getBoundingBox();
+    auto raise = [this](const openvdb::CoordBBox& box, float value) {
         int c0[3], c1[3];
         for (int a = 0; a < 3; ++a) {
             c0[a] = std::max(floor_div(box.min()[a] - 1, kCellSize), cell_min_[a]) -
@@ -119,7 +154,29 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
                             .majorant;
                     m = std::max(m, value);
                 }
+    };
+    // A leaf (one cell) raises its own cell and its neighbours' at most: the
+    // leaves of one of 27 classes (cell coordinates mod 3) are 3 cells apart,
+    // so each class runs in parallel without two leaves writing one cell.
+    LeafManager leaves(grid.tree());
+    std::vector<const openvdb::FloatTree::LeafNodeType*> by_class[27];
+    for (size_t i = 0; i < leaves.leafCount(); ++i) {
+        const openvdb::Coord c = leaves.leaf(i).origin();
+        auto mod3              = [](int v) { return ((v / kCellSize) % 3 + 3) % 3; };
+        by_class[mod3(c.x()) + 3 * mod3(c.y()) + 9 * mod3(c.z())].push_back(
+            &leaves.leaf(i));
     }
+    for (const auto& members : by_class)
+        tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, members.size()),
+            [&](const tbb::blocked_range<size_t>& range) {
+                for (size_t i = range.begin(); i < range.end(); ++i)
+                    for (auto v = members[i]->cbeginValueAll(); v; ++v)
+                        if (*v > 0)
+                            raise(openvdb::CoordBBox(v.getCoord(), v.getCoord()), *v);
+            });
+    for (auto tile = tiles_of(grid); tile; ++tile)
+        if (*tile > 0) raise(tile.getBoundingBox(), *tile);
 }
 
 void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
@@ -128,24 +185,27 @@ void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
     // interpolation is a convex combination of them, so their minimum bounds
     // every lookup in the cell from below. Inactive voxels read as the
     // background and so count too.
-    auto accessor = grid.getConstAccessor();
-    size_t index  = 0;
-    for (int cz = 0; cz < cell_count_[2]; ++cz)
-        for (int cy = 0; cy < cell_count_[1]; ++cy)
-            for (int cx = 0; cx < cell_count_[0]; ++cx, ++index) {
-                CellBounds& cell = cells_[index];
-                if (cell.majorant <= 0) continue;
-                openvdb::Coord origin((cx + cell_min_[0]) * kCellSize,
-                                      (cy + cell_min_[1]) * kCellSize,
-                                      (cz + cell_min_[2]) * kCellSize);
-                float lowest = cell.majorant;
-                for (int k = -1; k <= kCellSize && lowest > 0; ++k)
-                    for (int j = -1; j <= kCellSize; ++j)
-                        for (int i = -1; i <= kCellSize; ++i)
-                            lowest = std::min(
-                                lowest, accessor.getValue(origin.offsetBy(i, j, k)));
-                cell.minorant = std::max(0.0f, lowest);
-            }
+    const size_t row = size_t(cell_count_[0]), slab = row * size_t(cell_count_[1]);
+    tbb::parallel_for(tbb::blocked_range<int>(0, cell_count_[2]), [&](const auto& slabs) {
+        auto accessor = grid.getConstAccessor(); // one per task: not thread-safe
+        for (int cz = slabs.begin(); cz < slabs.end(); ++cz)
+            for (int cy = 0; cy < cell_count_[1]; ++cy)
+                for (int cx = 0; cx < cell_count_[0]; ++cx) {
+                    CellBounds& cell =
+                        cells_[size_t(cz) * slab + size_t(cy) * row + size_t(cx)];
+                    if (cell.majorant <= 0) continue;
+                    openvdb::Coord origin((cx + cell_min_[0]) * kCellSize,
+                                          (cy + cell_min_[1]) * kCellSize,
+                                          (cz + cell_min_[2]) * kCellSize);
+                    float lowest = cell.majorant;
+                    for (int k = -1; k <= kCellSize && lowest > 0; ++k)
+                        for (int j = -1; j <= kCellSize; ++j)
+                            for (int i = -1; i <= kCellSize; ++i)
+                                lowest = std::min(
+                                    lowest, accessor.getValue(origin.offsetBy(i, j, k)));
+                    cell.minorant = std::max(0.0f, lowest);
+                }
+    });
 }
 
 openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,

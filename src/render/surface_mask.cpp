@@ -2,6 +2,9 @@
 
 #include <algorithm>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace gk {
 
 namespace {
@@ -44,14 +47,29 @@ SurfaceMask::SurfaceMask(std::shared_ptr<const DensityGrid> grid, float threshol
     : grid_(std::move(grid)), slot_of_cell_(grid_->cell_count(), -1)
 {
     all_set_.words.fill(~uint64_t(0));
-    const auto accessor = grid_->nano().getAccessor();
-    for (size_t index = 0; index < grid_->cell_count(); ++index) {
-        // The majorant bounds every corner value of the cell's voxels.
-        if (grid_->cell_bounds_at(index).majorant < threshold) continue;
-        Cell cell = build_cell(accessor, grid_->cell_origin(index), threshold);
-        if (!any_set(cell)) continue;
-        slot_of_cell_[index] = int32_t(cells_.size());
-        cells_.push_back(cell);
+    // The majorant bounds every corner value of the cell's voxels: only cells
+    // it lets through are built, in parallel, a block at a time (so that the
+    // candidates' bits never take much more memory than the mask's own).
+    std::vector<size_t> candidates;
+    for (size_t index = 0; index < grid_->cell_count(); ++index)
+        if (grid_->cell_bounds_at(index).majorant >= threshold)
+            candidates.push_back(index);
+    constexpr size_t kBlock = 1 << 16;
+    std::vector<Cell> built;
+    for (size_t first = 0; first < candidates.size(); first += kBlock) {
+        const size_t count = std::min(kBlock, candidates.size() - first);
+        built.resize(count);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, count), [&](const auto& range) {
+            const auto accessor = grid_->nano().getAccessor(); // one per task
+            for (size_t i = range.begin(); i < range.end(); ++i)
+                built[i] = build_cell(accessor, grid_->cell_origin(candidates[first + i]),
+                                      threshold);
+        });
+        for (size_t i = 0; i < count; ++i) {
+            if (!any_set(built[i])) continue;
+            slot_of_cell_[candidates[first + i]] = int32_t(cells_.size());
+            cells_.push_back(built[i]);
+        }
     }
 }
 

@@ -13,6 +13,7 @@
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 #include <openvdb/io/File.h>
+#include <tbb/global_control.h>
 
 #include "common/aov_layers.h"
 #include "common/atomic_output.h"
@@ -500,7 +501,12 @@ void render_frame(const Options& o, const SceneDesc& desc, int frame)
 int main(int argc, char** argv)
 {
     Options o = parse_command_line(argc, argv);
-    if (o.threads > 0) { // OIIO's and OpenEXR's pools write the outputs
+    // --threads bounds every pool: TBB's (preprocessing, rendering, guides),
+    // and OIIO's and OpenEXR's, which write the outputs.
+    std::unique_ptr<tbb::global_control> tbb_threads;
+    if (o.threads > 0) {
+        tbb_threads = std::make_unique<tbb::global_control>(
+            tbb::global_control::max_allowed_parallelism, size_t(o.threads));
         OIIO::attribute("threads", o.threads);
         OIIO::attribute("exr_threads", o.threads);
     }

@@ -165,3 +165,34 @@ TEST_CASE("majorants bound the values of inactive voxels too")
     REQUIRE(value > 1.0f);
     REQUIRE(grid->cell_bounds(nanovdb::Coord(0, 0, 0)).majorant >= value);
 }
+
+TEST_CASE("the parallel cell bounds equal a naive per-cell scan of their voxels")
+{
+    // Cell c's trilinear lookups read voxels 8c-1 .. 8c+8 on each axis: its
+    // majorant is the largest of their values (and 0), its minorant the
+    // smallest, found here cell by cell on the OpenVDB grid. The cube's fill
+    // is stored as tiles above the leaf level, the cloud's as leaves.
+    for (const openvdb::FloatGrid::Ptr& vdb :
+         {make_builtin_grid("cloud", 40),
+          test::constant_cube_grid(-20, 43, 0.05f, 0.7f)}) {
+        const DensityGrid grid(*vdb);
+        const auto accessor = vdb->getConstAccessor();
+        constexpr int n     = DensityGrid::kCellSize;
+        for (size_t index = 0; index < grid.cell_count(); ++index) {
+            const nanovdb::Coord o = grid.cell_origin(index);
+            float highest = 0, lowest = std::numeric_limits<float>::infinity();
+            for (int k = -1; k <= n; ++k)
+                for (int j = -1; j <= n; ++j)
+                    for (int i = -1; i <= n; ++i) {
+                        const float v = accessor.getValue(
+                            openvdb::Coord(o[0] + i, o[1] + j, o[2] + k));
+                        highest = std::max(highest, v);
+                        lowest  = std::min(lowest, v);
+                    }
+            const auto& bounds = grid.cell_bounds_at(index);
+            INFO("cell " << index << " at " << o[0] << "," << o[1] << "," << o[2]);
+            REQUIRE(bounds.majorant == highest);
+            REQUIRE(bounds.minorant == (highest > 0 ? std::max(0.0f, lowest) : 0.0f));
+        }
+    }
+}
