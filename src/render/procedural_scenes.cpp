@@ -4,6 +4,7 @@
 
 #include <OpenImageIO/strutil.h>
 #include <openvdb/tools/Prune.h>
+#include <tbb/parallel_for.h>
 
 #include "common/spelling.h"
 #include "lights/directional_light.h"
@@ -81,24 +82,39 @@ float smoke_density(const Vec3& p)
 openvdb::FloatGrid::Ptr voxelise(const std::function<float(const Vec3&)>& density,
                                  int resolution, const Box3& extent)
 {
-    float voxel = (extent.max - extent.min)[extent.majorAxis()] / float(resolution);
-    auto grid   = openvdb::FloatGrid::create(0.0f);
-    grid->setName("density");
-    grid->setGridClass(openvdb::GRID_FOG_VOLUME);
-    grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
-    auto accessor = grid->getAccessor();
+    float voxel  = (extent.max - extent.min)[extent.majorAxis()] / float(resolution);
+    auto grid_of = [voxel] {
+        auto grid = openvdb::FloatGrid::create(0.0f);
+        grid->setName("density");
+        grid->setGridClass(openvdb::GRID_FOG_VOLUME);
+        grid->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+        return grid;
+    };
     openvdb::Coord lo(int(std::floor(extent.min.x / voxel)),
                       int(std::floor(extent.min.y / voxel)),
                       int(std::floor(extent.min.z / voxel)));
     openvdb::Coord hi(int(std::ceil(extent.max.x / voxel)),
                       int(std::ceil(extent.max.y / voxel)),
                       int(std::ceil(extent.max.z / voxel)));
-    for (int k = lo.z(); k <= hi.z(); ++k)
-        for (int j = lo.y(); j <= hi.y(); ++j)
-            for (int i = lo.x(); i <= hi.x(); ++i) {
-                float value = density(Vec3(float(i), float(j), float(k)) * voxel);
-                if (value > 1e-4f) accessor.setValue(openvdb::Coord(i, j, k), value);
-            }
+    // Slabs of 8 voxels in z (one leaf deep) in parallel, each into its own
+    // grid; they share no voxel, so merging them is moving their leaves.
+    const int first_slab = lo.z() >> 3, slabs = (hi.z() >> 3) - first_slab + 1;
+    std::vector<openvdb::FloatGrid::Ptr> parts(static_cast<size_t>(slabs));
+    tbb::parallel_for(0, slabs, [&](int s) {
+        parts[size_t(s)] = grid_of();
+        auto accessor    = parts[size_t(s)]->getAccessor();
+        const int z0     = std::max(lo.z(), (first_slab + s) * 8);
+        const int z1     = std::min(hi.z(), (first_slab + s) * 8 + 7);
+        for (int k = z0; k <= z1; ++k)
+            for (int j = lo.y(); j <= hi.y(); ++j)
+                for (int i = lo.x(); i <= hi.x(); ++i) {
+                    float value = density(Vec3(float(i), float(j), float(k)) * voxel);
+                    if (value > 1e-4f) accessor.setValue(openvdb::Coord(i, j, k), value);
+                }
+    });
+    auto grid = grid_of();
+    for (const auto& part : parts)
+        grid->tree().merge(part->tree());
     openvdb::tools::prune(grid->tree());
     return grid;
 }

@@ -214,7 +214,10 @@ void render_tile(const Scene& scene, const MediumT& medium,
             PixelAccumulator acc(bins);
             for (int s = 0; s < spp; ++s) {
                 Rng rng        = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
-                const float sx = x + rng.uniform(), sy = y + rng.uniform();
+                // y's jitter first: the order GCC gave the arguments of the
+                // call this replaced, so that earlier renders stay reproducible.
+                const float sy = y + rng.uniform();
+                const float sx = x + rng.uniform();
                 Ray ray = scene.camera.generate_ray(sx, sy);
                 CameraSampleResult r;
                 if (options.noise_free_only)
