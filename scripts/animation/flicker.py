@@ -156,7 +156,9 @@ def section(results, command):
          " frame is the wall time of the whole run over the frames (%d threads, this shared 2-core machine;"
          " OIDN is pyoidn's call alone, ours includes reading and writing the EXRs). Made by `%s`."
          % (results["res"], results["frames"][0], results["frames"][1], results["ref_spp"],
-            results["reference_noise"], results["window"], results["threads"], command), ""]
+            results["reference_noise"], results["window"], results["threads"], command), "",
+         "The shot at 400² (`scripts/measure-flicker --showcase`): frames 1, 24 and 48 at 64 spp, noisy"
+         " above, `--denoise:frames=1` below:", "", "![cloud-anim at 400x400](results/cloud_anim_400.png)", ""]
     for spp, row in results["spp"].items():
         L += ["### %s spp" % spp, "", "| method | per-frame RMS (Lab) | temporal error (Lab) | s / frame |",
               "|---|---|---|---|"]
@@ -192,6 +194,29 @@ def splice_section(results_md, text):
     results_md.write_text(md)
 
 
+def showcase(tools, work, root, spp=64, size="400x400", frames=(1, 24, 48)):
+    """docs/results/cloud_anim_400.png: frames of the shot at 400², noisy above and denoised
+    with --denoise:frames=1 below (each frame rendered with its two neighbours)."""
+    from PIL import Image
+    pattern = work / ("show_%s_%d.####.exr" % (size, spp))
+    rows = [[], []]
+    for f in frames:
+        lo, hi = max(1, f - 1), min(48, f + 1)
+        tools.run([tools.render, "-q", "--scene", "cloud-anim", "--res", size, "--spp", str(spp),
+                   "--threads", str(tools.threads), "--frames", "%d-%d" % (lo, hi), "-o", str(pattern)])
+        out = work / ("show_dn_%s_%d.####.exr" % (size, spp))
+        tools.run([tools.denoise, "-q", "--threads", str(tools.threads), str(pattern).replace("####", "#"),
+                   "--denoise:frames=1", "-o", str(out).replace("####", "#"), "--frames", str(f)])
+        rows[0].append(srgb8(exr_read(frame_file(pattern, f), rgb_names())))
+        rows[1].append(srgb8(exr_read(frame_file(out, f), rgb_names())))
+    h, w = rows[0][0].shape[:2]
+    sheet = np.full((2 * h + 2, len(frames) * (w + 2) - 2, 3), 255, np.uint8)
+    for r, row in enumerate(rows):
+        for c, img in enumerate(row):
+            sheet[r * (h + 2):r * (h + 2) + h, c * (w + 2):c * (w + 2) + w] = img
+    Image.fromarray(sheet).save(root / "docs" / "results" / "cloud_anim_400.png")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--root", required=True, type=Path)
@@ -206,12 +231,16 @@ def main():
     ap.add_argument("--out", type=Path, default=None, help="work folder (default out/flicker)")
     ap.add_argument("--docs", action="store_true", help="write docs/results/animation*")
     ap.add_argument("--quick", action="store_true", help="48x48, frames 1-6, tiny references")
+    ap.add_argument("--showcase", action="store_true",
+                    help="only docs/results/cloud_anim_400.png: frames 1, 24, 48 at 400², 64 spp")
     args = ap.parse_args()
     if args.quick:
         args.res, args.first, args.last, args.ref_spp, args.spp, args.strip = "48x48", 1, 6, 32, "4,16", "2-5"
     work = args.out or args.root / "out" / ("flicker-quick" if args.quick else "flicker")
     work.mkdir(parents=True, exist_ok=True)
     tools = Tools(args.root, args.threads, work / "snapshot")
+    if args.showcase:
+        return showcase(tools, work, args.root)
     frames = list(range(args.first, args.last + 1))
 
     refs, motions = [], []
