@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 
 namespace gk {
@@ -42,12 +43,54 @@ std::string layers_present(const ImageSpec& spec)
     return Strutil::join(layers, ", ");
 }
 
+namespace {
+
+/// The pixels of `buf` as one float array, when they are held that way:
+/// then the channels are copied directly, rows in parallel. get_pixels went
+/// through an iterator per pixel and channel (4 % of a 2K --denoise).
+float* float_pixels(const ImageBuf& buf)
+{
+    const ImageSpec& spec = buf.spec();
+    if (buf.deep() || spec.format != TypeFloat || !spec.channelformats.empty() ||
+        spec.depth != 1)
+        return nullptr;
+    return static_cast<float*>(const_cast<void*>(buf.localpixels()));
+}
+
+/// Calls visit(file_value, packed_value) for every pixel of `roi` and each
+/// of `channels`; `packed` holds them interleaved over the ROI.
+template <typename Visit>
+void for_each_channel_value(const ImageBuf& buf, float* pixels, const ROI& roi,
+                            const std::vector<int>& channels, float* packed,
+                            Visit&& visit)
+{
+    const ImageSpec& spec = buf.spec();
+    const size_t nc = size_t(spec.nchannels), n = channels.size();
+    parallel_for(roi.ybegin, roi.yend, [&](int64_t y) {
+        float* row =
+            pixels +
+            (size_t(y - spec.y) * size_t(spec.width) + size_t(roi.xbegin - spec.x)) * nc;
+        float* out_row = packed + size_t(y - roi.ybegin) * size_t(roi.width()) * n;
+        for (int x = 0; x < roi.width(); ++x)
+            for (size_t k = 0; k < n; ++k)
+                visit(row[size_t(x) * nc + size_t(channels[k])],
+                      out_row[size_t(x) * n + k]);
+    });
+}
+
+} // namespace
+
 // The channels need not be adjacent in the file, so each is read with a stride.
 std::vector<float> read_channels(const ImageBuf& buf, ROI roi,
                                  const std::vector<int>& channels)
 {
     const int n = int(channels.size());
     std::vector<float> data(size_t(roi.npixels()) * n);
+    if (float* pixels = float_pixels(buf); pixels && buf.roi().contains(roi)) {
+        for_each_channel_value(buf, pixels, roi, channels, data.data(),
+                               [](float file, float& packed) { packed = file; });
+        return data;
+    }
     for (int k = 0; k < n; ++k) {
         ROI one     = roi;
         one.chbegin = channels[k];
@@ -62,6 +105,11 @@ void write_channels(ImageBuf& buf, ROI roi, const std::vector<int>& channels,
                     const float* data)
 {
     const int n = int(channels.size());
+    if (float* pixels = float_pixels(buf); pixels && buf.roi().contains(roi)) {
+        for_each_channel_value(buf, pixels, roi, channels, const_cast<float*>(data),
+                               [](float& file, float packed) { file = packed; });
+        return;
+    }
     for (int k = 0; k < n; ++k) {
         ROI one     = roi;
         one.chbegin = channels[k];
