@@ -6,8 +6,8 @@
 #include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imagecache.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/timer.h>
 
@@ -78,8 +78,8 @@ bool Session::push_file(const std::string& filename, int token)
         image.token         = token;
     } else if (!read_file(filename, token, image)) {
         return false;
-    } else if (windowed_) {
-        window_cache_[filename] = {image, true};
+    } else if (window_sources_.count(args_[size_t(token)])) {
+        window_cache_[filename] = {image, true}; // a later frame's neighbour
     }
     stack.push_back(std::move(image));
     return true;
@@ -96,7 +96,7 @@ bool Session::frame_window(const StackImage& image, int k, int token,
                                   "shot: read the image from a sequence (shot.####.exr) "
                                   "and give --frames; '{}' is not one",
                                   k, image.label));
-    windowed_ = true;
+    window_sources_.insert(source);
     // This frame's own file is the next frames' neighbour: keep it too.
     if (!window_cache_.count(image.label)) window_cache_[image.label] = {image, true};
     for (int side : {-1, 1}) {
@@ -192,6 +192,12 @@ static std::vector<TypeDesc> output_formats(const StackImage& image,
 bool Session::write(StackImage& image, const std::string& filename, int token,
                     const std::string& datatype, const std::string& compression)
 {
+    if (window_cache_.count(filename))
+        return fail(token,
+                    format("'{}' is a frame that --denoise:frames still reads as a "
+                           "neighbour of the frames to come: write the results "
+                           "under another name",
+                           filename));
     ImageBuf& buf = *image.buf;
     if (!compression.empty()) buf.specmod().attribute("compression", compression);
     // Like oiiotool: a format without display windows (TIFF, PNG...) gets the
@@ -343,6 +349,23 @@ void Session::warn_unused()
 }
 
 int Session::run()
+{
+    // A command that runs out of memory (a large temporal window at 4K, say)
+    // ends with a message and a non-zero exit, not std::terminate.
+    try {
+        return run_all();
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr,
+                     "gkdenoise: error%s: out of memory; use fewer or smaller "
+                     "images, or a smaller --denoise:frames window\n",
+                     sequence_ ? format(" (frame {})", frame_).c_str() : "");
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "gkdenoise: error: %s\n", e.what());
+    }
+    return 1;
+}
+
+int Session::run_all()
 {
     Timer timer;
     if (args_.size() <= 1) {

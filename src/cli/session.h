@@ -4,6 +4,7 @@
 
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,7 @@ private:
     /// After a frame: drops the files its window did not use.
     void evict_window();
 
+    int run_all();
     bool run_frame(const std::vector<std::string>& tokens);
     /// The frame numbers of a sequence (sequence_ set), or nothing.
     bool frame_list(std::vector<int>& frames);
@@ -114,7 +116,7 @@ private:
     bool stopped_  = false;
     bool sequence_ = false; // the command line has frame wildcards
     int frame_     = -1;    // frame number being run, -1 without a sequence
-    bool windowed_ = false; // a --denoise:frames window is in use
+    std::set<std::string> window_sources_;            // the sequences a window reads
     std::map<std::string, CachedFrame> window_cache_; // file name -> image
 };
 

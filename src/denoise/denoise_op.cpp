@@ -159,8 +159,9 @@ bool locate_layers(const ImageSpec& spec, const DenoiseParams& params,
                           "VDB and camera, or use filter={}, which needs none",
                           setup.chosen->name(), kPlainFilter);
         if (std::find(roles.begin(), roles.end(), "motion_prev") != roles.end())
-            hint += "; frames= reprojects along the motion layers gkrender writes for the "
-                    "frames of a shot: render them with gkrender --frames";
+            hint +=
+                "; frames= reprojects along the motion layers gkrender writes for the "
+                "frames of a shot: render them with gkrender --frames";
         problems.insert(problems.begin(),
                         format("has no layer {} (layers: {}); pass {}{}{}",
                                Strutil::join(absent, ", "), layers_present(spec),
@@ -541,35 +542,52 @@ std::vector<std::string> window_lights(const FilterPlugin& plugin)
 
 /// --denoise:frames=K: each neighbour read like this frame (the same layers,
 /// the same size), then the half buffers averaged over the window.
-bool average_over_window(const FilterSetup& filters, const ROI& roi,
-                         const DenoiseParams& params, Inputs& inputs, std::string& error)
+bool average_over_window(const FilterSetup& filters, const ImageSpec& spec,
+                         const ROI& roi, const DenoiseParams& params, Inputs& inputs,
+                         std::string& error)
 {
     std::vector<Inputs> frames;
     for (const auto* side : {&params.earlier, &params.later})
         for (const auto& frame : *side) {
             const std::string label = image_label(*frame);
-            const ImageSpec& spec   = frame->spec();
-            if (frame->deep() || spec.width != inputs.width ||
-                spec.height != inputs.height || !frame->roi().contains(roi)) {
-                error = format("{} cannot be in this frame's window: every frame must be "
-                               "a flat {}x{} image",
-                               label, inputs.width, inputs.height);
+            ImageBuf flat;
+            const ImageBuf* in = frame.get();
+            if (frame->deep()) { // as this frame is: its flattened image
+                if (!ImageBufAlgo::flatten(flat, *frame)) {
+                    error = format("{} cannot be flattened: {}", label, flat.geterror());
+                    return false;
+                }
+                in = &flat;
+            }
+            if (in->spec().width != spec.width || in->spec().height != spec.height ||
+                !in->roi().contains(roi)) {
+                error = format("{} cannot be in this frame's window: it is {}x{}, this "
+                               "frame {}x{}",
+                               label, in->spec().width, in->spec().height, spec.width,
+                               spec.height);
                 return false;
             }
             LayerChannels channels;
-            if (!locate_layers(spec, params, filters, channels, error)) {
+            if (!locate_layers(in->spec(), params, filters, channels, error)) {
                 error = label + " " + error;
                 return false;
             }
             frames.emplace_back();
-            read_inputs(*frame, roi, channels, params, label, frames.back());
+            read_inputs(*in, roi, channels, params, label, frames.back());
         }
     std::vector<const FrameLayers*> earlier, later;
     for (size_t i = 0; i < frames.size(); ++i)
         (i < params.earlier.size() ? earlier : later).push_back(&frames[i].layers);
+    // The lights whose halves and variance this frame has (a plugin may read
+    // them as optional layers).
+    std::vector<std::string> lights;
+    for (const std::string& light : window_lights(*filters.chosen))
+        if (inputs.find(light + "_a") && inputs.find(light + "_b") &&
+            inputs.find(light + "_variance"))
+            lights.push_back(light);
     const TemporalReport report =
         average_window(inputs.layers, earlier, later, inputs.width, inputs.height,
-                       half_buffer_lights(window_lights(*filters.chosen)));
+                       half_buffer_lights(lights));
     if (params.note)
         params.note(format("temporal window: {} before, {} after; {:.1f}% of the "
                            "neighbours' samples kept",
@@ -814,7 +832,8 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     ProgressBar progress("gkdenoise: denoising", 100, params.progress);
     Inputs inputs;
     read_inputs(*in, roi, channels, params, label, inputs);
-    if (filters.temporal && !average_over_window(filters, roi, params, inputs, error))
+    if (filters.temporal &&
+        !average_over_window(filters, spec, roi, params, inputs, error))
         return fail_plain(error);
     progress.advance(5);
     std::map<std::string, std::vector<float>> filtered;

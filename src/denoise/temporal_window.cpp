@@ -46,20 +46,25 @@ float sample(const std::vector<float>& plane, int nc, int c, const Taps& t,
 }
 
 /// The luminance of all the light at each pixel (the mean of the halves) and
-/// the variance of that luminance.
+/// a bound on the variance of that luminance: the channels and the lights
+/// come from the same paths and are positively correlated, so their
+/// standard deviations are added, not their variances.
 void light_luminance(const FrameLayers& f, const std::vector<LightLayers>& lights,
                      size_t n, std::vector<float>& level, std::vector<float>& variance)
 {
     level.assign(n, 0);
-    variance.assign(n, 0);
+    std::vector<float> sigma(n, 0);
     for (const LightLayers& l : lights) {
         const auto &a = f.at(l.a), &b = f.at(l.b), &var = f.at(l.variance);
         for (size_t p = 0; p < n; ++p)
             for (int c = 0; c < 3; ++c) {
                 level[p] += kLuminance[c] * 0.5f * (a[3 * p + c] + b[3 * p + c]);
-                variance[p] += kLuminance[c] * kLuminance[c] * var[3 * p + c];
+                sigma[p] += kLuminance[c] * std::sqrt(std::max(0.0f, var[3 * p + c]));
             }
     }
+    variance.resize(n);
+    for (size_t p = 0; p < n; ++p)
+        variance[p] = sigma[p] * sigma[p];
 }
 
 /// Relative L1 difference of the summed guides, and the mask difference.
@@ -148,10 +153,12 @@ void add_side(const FrameLayers& current, const std::vector<const FrameLayers*>&
             }
         std::vector<float> level_then(n, 0), var_then(n, 0), level_full, var_full;
         light_luminance(*frame, lights, n, level_full, var_full);
+        // Plain weights for the variance too: neighbouring interpolated
+        // pixels share taps, so for a box mean that is the safer bound.
         for (size_t p = 0; p < n; ++p)
             if (valid[p] && bilinear_taps(u[p], v[p], w, h, t)) {
                 level_then[p] = sample(level_full, 1, 0, t);
-                var_then[p]   = sample(var_full, 1, 0, t, true);
+                var_then[p]   = sample(var_full, 1, 0, t);
             }
         const std::vector<char> colour_ok =
             colours_match(level_now, var_now, level_then, var_then, valid, w, h, s);
@@ -159,7 +166,12 @@ void add_side(const FrameLayers& current, const std::vector<const FrameLayers*>&
             if (!valid[p]) continue;
             ++report.samples_offered;
             bilinear_taps(u[p], v[p], w, h, t);
-            if (!colour_ok[p] || !guides_match(current, *frame, p, t, s)) continue;
+            if (!colour_ok[p] || !guides_match(current, *frame, p, t, s)) {
+                // What this frame shows there is something else: its motion
+                // would lead the chain onto another surface.
+                valid[p] = 0;
+                continue;
+            }
             ++report.samples_kept;
             sums.weight[p] += 1;
             for (size_t l = 0; l < lights.size(); ++l)

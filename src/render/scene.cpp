@@ -695,8 +695,9 @@ Scene make_scene(const SceneDesc& desc)
             throw SceneError(e.what());
         }
     };
-    return Scene{desc.name, PerspectiveCamera(desc.camera), build_medium(), desc.lights,
-                 desc.render, {}};
+    return Scene{desc.name,      PerspectiveCamera(desc.camera),
+                 build_medium(), desc.lights,
+                 desc.render,    {}};
 }
 
 Affine TransformKeys::at(double frame) const
@@ -710,8 +711,8 @@ bool SceneDesc::animated() const
     for (const auto& light : lights)
         keyed_light |= light->keyed();
     return camera_keys.animated() || medium.transform_keys.animated() ||
-           bool(grid_for_frame) || medium.vdb_path.find('#') != std::string::npos ||
-           keyed_light;
+           bool(grid_for_frame) ||
+           substitute_frame(medium.vdb_path, 0) != medium.vdb_path || keyed_light;
 }
 
 SceneDesc scene_at_frame(const SceneDesc& desc, int frame)

@@ -422,8 +422,9 @@ bool write_outputs(const Options& o, const Film& film, const OutputMetadata& met
 std::vector<int> frames_to_render(const Options& o, const SceneDesc& desc)
 {
     std::string pattern, inline_range;
-    const bool wildcard = frame_pattern(o.output, pattern, inline_range);
-    std::string range   = o.frames;
+    const bool wildcard = frame_pattern(o.output, pattern, inline_range) ||
+                          frame_pattern(o.write_vdb, pattern, inline_range);
+    std::string range = o.frames;
     if (range.empty() && desc.animated()) {
         if (desc.render.frames.empty() || !wildcard)
             fail(Strutil::fmt::format(
@@ -436,15 +437,16 @@ std::vector<int> frames_to_render(const Options& o, const SceneDesc& desc)
     }
     if (range.empty()) {
         if (wildcard)
-            fail("-o '" + o.output +
-                 "' has a frame wildcard, but the scene is a still: pass --frames");
+            fail("the outputs have a frame wildcard, but the scene is a still: pass "
+                 "--frames");
         return {};
     }
     std::vector<int> frames;
     std::string error;
     if (!parse_frames(range, frames, error)) fail("--frames: " + error);
     if (frames.size() > 1)
-        for (const std::string* path : {&o.output, &o.deep_output, &o.preview})
+        for (const std::string* path :
+             {&o.output, &o.deep_output, &o.preview, &o.write_vdb})
             if (!path->empty() && !frame_pattern(*path, pattern, inline_range))
                 fail(Strutil::fmt::format(
                     "--frames {} renders {} frames, but '{}' has no frame wildcard, so "

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <random>
 
+#include <OpenImageIO/imagebuf.h>
+
 #include "denoise/temporal_window.h"
 #include "test_support.h"
 
@@ -172,9 +174,11 @@ TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
 {
     // A still rendered as five frames: the same image with independent noise.
     const std::string shot = test::scratch("temporal_shot.####.exr");
-    const std::string ref  = test::scratch("temporal_reference.exr");
+    const std::string ref1 = test::scratch("temporal_reference1.exr");
+    const std::string ref2 = test::scratch("temporal_reference2.exr");
     REQUIRE(test::gkrender("--res 32x32 --spp 16 --frames 1-5 -o " + shot).status == 0);
-    REQUIRE(test::gkrender("--res 32x32 --spp 1024 --seed 99 -o " + ref).status == 0);
+    REQUIRE(test::gkrender("--res 32x32 --spp 512 --seed 98 -o " + ref1).status == 0);
+    REQUIRE(test::gkrender("--res 32x32 --spp 512 --seed 99 -o " + ref2).status == 0);
     const std::string spatial  = test::scratch("temporal_spatial.####.exr");
     const std::string zero     = test::scratch("temporal_zero.####.exr");
     const std::string windowed = test::scratch("temporal_window.####.exr");
@@ -192,14 +196,28 @@ TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
     // frames=0 is the spatial filter, bit for bit.
     CHECK(test::run("oiiotool " + frame(spatial, 3) + " " + frame(zero, 3) + " --diff")
               .status == 0);
-    // The middle frame, averaged over five, is closer to the reference.
-    auto rms = [&](const std::string& image) {
-        const test::RunResult e = test::gkdenoise(image + " " + ref + " --rmslab");
-        return std::stod(e.output.substr(e.output.rfind(": ") + 2));
+    // The middle frame, averaged over five, is closer to the truth. Its squared
+    // error is estimated against two independent references, mean (x - r1) .
+    // (x - r2) over pixels and channels, in which their own noise cancels.
+    auto pixels = [](const std::string& path) {
+        OIIO::ImageBuf buf(path);
+        std::vector<float> rgb(size_t(32 * 32 * 3));
+        REQUIRE(buf.get_pixels(OIIO::ROI(0, 32, 0, 32, 0, 1, 0, 3), OIIO::TypeFloat,
+                               rgb.data()));
+        return rgb;
     };
-    const double alone = rms(frame(spatial, 3)), averaged = rms(frame(windowed, 3));
-    INFO("Lab RMS: spatial " << alone << ", window of 5 " << averaged);
-    CHECK(averaged < 0.9 * alone);
+    const std::vector<float> r1 = pixels(ref1), r2 = pixels(ref2);
+    auto squared_error = [&](const std::string& image) {
+        const std::vector<float> x = pixels(image);
+        double sum                 = 0;
+        for (size_t i = 0; i < x.size(); ++i)
+            sum += double(x[i] - r1[i]) * double(x[i] - r2[i]);
+        return sum / double(x.size());
+    };
+    const double alone    = squared_error(frame(spatial, 3));
+    const double averaged = squared_error(frame(windowed, 3));
+    INFO("squared error: spatial " << alone << ", window of 5 " << averaged);
+    CHECK(averaged < 0.8 * alone); // measured 0.72 (2026-12-16)
     // Errors: no sequence, and a filter without half buffers.
     const std::string still = test::scratch("temporal_still.exr");
     REQUIRE(test::gkrender("--res 16x16 --spp 4 -o " + still).status == 0);
@@ -218,10 +236,11 @@ TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
 
 TEST_CASE("--denoise:frames keeps only the window in memory", "[binary]")
 {
-    // 96x96 frames hold 2 MB of layers each: were every frame kept, 48 of
-    // them would add about 100 MB to the peak of a 5-frame run.
+    // 64x64 frames hold 0.9 MB of layers each: were every frame kept, 48 of
+    // them would add about 40 MB to the peak of a 5-frame run (and OIIO's
+    // cache did grow by about that much before it was dropped between frames).
     const std::string shot = test::scratch("memory_shot.####.exr");
-    REQUIRE(test::gkrender("--res 96x96 --spp 2 --frames 1-48 -o " + shot).status == 0);
+    REQUIRE(test::gkrender("--res 64x64 --spp 2 --frames 1-48 -o " + shot).status == 0);
     auto peak_mb = [&](const std::string& frames) {
         const test::RunResult r =
             test::gkdenoise("-q --runstats " + test::scratch("memory_shot.#.exr") +
