@@ -148,6 +148,23 @@ void read_keys(const json& keys, const std::string& path, const std::string& fil
     }
 }
 
+struct TrsParts {
+    Vec3 translate{0}, rotate{0}, scale{1};
+};
+
+/// "translate", "rotate" (degrees, XYZ Euler) and "scale" (a number or 3).
+TrsParts read_trs(ObjectReader& r)
+{
+    TrsParts trs;
+    r.read_vec3("translate", trs.translate);
+    r.read_vec3("rotate", trs.rotate);
+    if (r.has("scale") && r.at("scale").is_number())
+        trs.scale = Vec3(r.at("scale").get<float>());
+    else
+        r.read_vec3("scale", trs.scale);
+    return trs;
+}
+
 /// {"matrix": 4 rows of 4 numbers, last row 0 0 0 1}, or any of
 /// "translate", "rotate" (degrees, XYZ Euler) and "scale" (a number or 3).
 Affine read_transform(const json& j, const std::string& path, const std::string& file)
@@ -179,14 +196,8 @@ Affine read_transform(const json& j, const std::string& path, const std::string&
             r.fail(path, "give either \"matrix\" or translate/rotate/scale, not both");
         return a;
     }
-    Vec3 translate(0), rotate(0), scale(1);
-    r.read_vec3("translate", translate);
-    r.read_vec3("rotate", rotate);
-    if (r.has("scale") && r.at("scale").is_number())
-        scale = Vec3(r.at("scale").get<float>());
-    else
-        r.read_vec3("scale", scale);
-    return Affine::from_trs(translate, rotate, scale);
+    const TrsParts trs = read_trs(r);
+    return Affine::from_trs(trs.translate, trs.rotate, trs.scale);
 }
 
 FovAxis read_fov_axis(ObjectReader& r)
@@ -276,19 +287,13 @@ TransformKeys read_transform_keys(const json& j, const std::string& path,
 {
     TransformKeys keys;
     read_keys(j, path, file, [&](ObjectReader& r, double frame) {
-        Vec3 translate(0), rotate(0), scale(1);
-        r.read_vec3("translate", translate);
-        r.read_vec3("rotate", rotate);
-        if (r.has("scale") && r.at("scale").is_number())
-            scale = Vec3(r.at("scale").get<float>());
-        else
-            r.read_vec3("scale", scale);
         if (r.has("matrix"))
             r.fail(path, "keys take translate/rotate/scale, which interpolate; a matrix "
                          "does not");
-        keys.translate.add(frame, translate);
-        keys.rotate.add(frame, rotate);
-        keys.scale.add(frame, scale);
+        const TrsParts trs = read_trs(r);
+        keys.translate.add(frame, trs.translate);
+        keys.rotate.add(frame, trs.rotate);
+        keys.scale.add(frame, trs.scale);
     });
     return keys;
 }
