@@ -236,6 +236,13 @@ TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
 
 TEST_CASE("--denoise:frames keeps only the window in memory", "[binary]")
 {
+#if defined(__SANITIZE_ADDRESS__)
+    // Under AddressSanitizer freed memory stays resident in its quarantine,
+    // so the peak grows with the work done and says nothing about what is
+    // kept; the release build's run of this test is the one that counts.
+    WARN("skipped under AddressSanitizer: its quarantine holds freed memory");
+    return;
+#endif
     // 64x64 frames hold 0.9 MB of layers each: were every frame kept, 48 of
     // them would add about 40 MB to the peak of a 5-frame run (and OIIO's
     // cache did grow by about that much before it was dropped between frames).
