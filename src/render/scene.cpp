@@ -34,7 +34,8 @@ std::string relative_to_scene_file(const std::string& file, const std::string& p
 
 /// Reads one JSON object and remembers which keys were read, so that every
 /// key the file has but we never asked for is reported (Mitsuba's rule:
-/// an unreferenced property is an error, not silently ignored).
+/// an unreferenced property is an error, not silently ignored). Use it
+/// through read_object, which makes that check when the reading is done.
 
 class ObjectReader {
 public:
@@ -43,9 +44,8 @@ public:
     {
         if (!object_.is_object()) fail(path_, "must be a JSON object");
     }
-    ~ObjectReader() noexcept(false)
+    void reject_unread_keys() const
     {
-        if (std::uncaught_exceptions()) return;
         std::vector<std::string> known(read_.begin(), read_.end());
         for (auto it = object_.begin(); it != object_.end(); ++it)
             if (!read_.count(it.key()))
@@ -122,6 +122,23 @@ private:
     std::set<std::string> read_;
 };
 
+/// Runs `body` on a reader of `object`, then refuses the keys it left
+/// unread. (A destructor would have to throw for that.)
+template <typename Body>
+auto read_object(const json& object, const std::string& path, const std::string& file,
+                 Body&& body)
+{
+    ObjectReader r(object, path, file);
+    if constexpr (std::is_void_v<decltype(body(r))>) {
+        body(r);
+        r.reject_unread_keys();
+    } else {
+        auto result = body(r);
+        r.reject_unread_keys();
+        return result;
+    }
+}
+
 /// An array of keys, {"frame": F, ...} in increasing frames; `per_key` reads
 /// the rest of each key (docs/scene-format.md, "Animation").
 template <typename PerKey>
@@ -135,16 +152,17 @@ void read_keys(const json& keys, const std::string& path, const std::string& fil
     double previous = -std::numeric_limits<double>::infinity();
     for (size_t k = 0; k < keys.size(); ++k) {
         const std::string key_path = format("{}[{}]", path, k);
-        ObjectReader r(keys[k], key_path, file);
-        if (!r.has("frame") || !r.at("frame").is_number())
-            r.fail(key_path + ".frame", "is required: the frame number of the key");
-        const double frame = r.at("frame").get<double>();
-        if (!std::isfinite(frame) || frame <= previous)
-            r.fail(key_path + ".frame",
-                   format("{} must come after the frame of the key before it",
-                          r.at("frame").dump()));
-        previous = frame;
-        per_key(r, frame);
+        read_object(keys[k], key_path, file, [&](ObjectReader& r) {
+            if (!r.has("frame") || !r.at("frame").is_number())
+                r.fail(key_path + ".frame", "is required: the frame number of the key");
+            const double frame = r.at("frame").get<double>();
+            if (!std::isfinite(frame) || frame <= previous)
+                r.fail(key_path + ".frame",
+                       format("{} must come after the frame of the key before it",
+                              r.at("frame").dump()));
+            previous = frame;
+            per_key(r, frame);
+        });
     }
 }
 
@@ -169,35 +187,38 @@ TrsParts read_trs(ObjectReader& r)
 /// "translate", "rotate" (degrees, XYZ Euler) and "scale" (a number or 3).
 Affine read_transform(const json& j, const std::string& path, const std::string& file)
 {
-    ObjectReader r(j, path, file);
-    if (r.has("matrix")) {
-        const json& rows = r.at("matrix");
-        auto fail        = [&] {
-            r.fail(path + ".matrix",
-                          format("must be 4 rows of 4 numbers with the last row [0, 0, 0, 1] "
-                                        "(row-major, acting on column vectors), not {}",
-                                 rows.dump()));
-        };
-        if (!rows.is_array() || rows.size() != 4) fail();
-        Affine a;
-        for (size_t row = 0; row < 4; ++row) {
-            if (!rows[row].is_array() || rows[row].size() != 4) fail();
-            for (size_t c = 0; c < 4; ++c) {
-                if (!rows[row][c].is_number()) fail();
-                const float v = rows[row][c].get<float>();
-                if (!std::isfinite(v)) fail();
-                if (row < 3)
-                    a.m[row][c] = v;
-                else if (std::abs(v - (c == 3 ? 1.0f : 0.0f)) > 1e-6f)
-                    fail();
+    return read_object(j, path, file, [&](ObjectReader& r) -> Affine {
+        if (r.has("matrix")) {
+            const json& rows = r.at("matrix");
+            auto fail        = [&] {
+                r.fail(
+                           path + ".matrix",
+                           format("must be 4 rows of 4 numbers with the last row [0, 0, 0, 1] "
+                                         "(row-major, acting on column vectors), not {}",
+                                  rows.dump()));
+            };
+            if (!rows.is_array() || rows.size() != 4) fail();
+            Affine a;
+            for (size_t row = 0; row < 4; ++row) {
+                if (!rows[row].is_array() || rows[row].size() != 4) fail();
+                for (size_t c = 0; c < 4; ++c) {
+                    if (!rows[row][c].is_number()) fail();
+                    const float v = rows[row][c].get<float>();
+                    if (!std::isfinite(v)) fail();
+                    if (row < 3)
+                        a.m[row][c] = v;
+                    else if (std::abs(v - (c == 3 ? 1.0f : 0.0f)) > 1e-6f)
+                        fail();
+                }
             }
+            if (r.has("translate") || r.has("rotate") || r.has("scale"))
+                r.fail(path,
+                       "give either \"matrix\" or translate/rotate/scale, not both");
+            return a;
         }
-        if (r.has("translate") || r.has("rotate") || r.has("scale"))
-            r.fail(path, "give either \"matrix\" or translate/rotate/scale, not both");
-        return a;
-    }
-    const TrsParts trs = read_trs(r);
-    return Affine::from_trs(trs.translate, trs.rotate, trs.scale);
+        const TrsParts trs = read_trs(r);
+        return Affine::from_trs(trs.translate, trs.rotate, trs.scale);
+    });
 }
 
 FovAxis read_fov_axis(ObjectReader& r)
@@ -267,17 +288,18 @@ void read_camera_keys(const json& j, const std::string& file, const CameraDesc& 
 void read_camera(const json& j, const std::string& file, CameraDesc& cam,
                  CameraKeys& keys)
 {
-    ObjectReader r(j, "camera", file);
-    read_camera_pose(r, "camera", file, cam);
-    cam.fov_axis = read_fov_axis(r);
-    if (r.has("resolution")) {
-        const json& res = r.at("resolution");
-        if (!res.is_array() || res.size() != 2)
-            r.fail("camera.resolution", "must be [width, height]");
-        cam.width  = int(r.integer(res[0], "camera.resolution", 1, 65536));
-        cam.height = int(r.integer(res[1], "camera.resolution", 1, 65536));
-    }
-    if (r.has("keys")) read_camera_keys(r.at("keys"), file, cam, keys);
+    read_object(j, "camera", file, [&](ObjectReader& r) {
+        read_camera_pose(r, "camera", file, cam);
+        cam.fov_axis = read_fov_axis(r);
+        if (r.has("resolution")) {
+            const json& res = r.at("resolution");
+            if (!res.is_array() || res.size() != 2)
+                r.fail("camera.resolution", "must be [width, height]");
+            cam.width  = int(r.integer(res[0], "camera.resolution", 1, 65536));
+            cam.height = int(r.integer(res[1], "camera.resolution", 1, 65536));
+        }
+        if (r.has("keys")) read_camera_keys(r.at("keys"), file, cam, keys);
+    });
 }
 
 /// "keys": [{"frame": F, "translate": ..., "rotate": ..., "scale": ...}]:
@@ -300,50 +322,55 @@ TransformKeys read_transform_keys(const json& j, const std::string& path,
 
 void read_medium(const json& j, const std::string& file, MediumDesc& m)
 {
-    ObjectReader r(j, "medium", file);
-    r.read("type", m.type);
-    if (m.type != "vdb" && m.type != "homogeneous")
-        r.fail("medium.type",
-               format("'{}' is not a medium type (vdb, homogeneous)", m.type));
-    if (m.type == "vdb") {
-        r.read("vdb", m.vdb_path);
-        if (m.vdb_path.empty())
-            r.fail("medium.vdb", "is required: the OpenVDB file with the density grid");
-        m.vdb_path = relative_to_scene_file(file, m.vdb_path);
-        r.read("grid", m.grid);
-        if (r.has("transform")) {
-            const json& t = r.at("transform");
-            if (t.is_object() && t.contains("keys")) {
-                ObjectReader keyed(t, "medium.transform", file);
-                if (keyed.has("keys"))
-                    m.transform_keys = read_transform_keys(keyed.at("keys"),
-                                                           "medium.transform.keys", file);
-            } else {
-                m.transform = read_transform(t, "medium.transform", file);
+    read_object(j, "medium", file, [&](ObjectReader& r) {
+        r.read("type", m.type);
+        if (m.type != "vdb" && m.type != "homogeneous")
+            r.fail("medium.type",
+                   format("'{}' is not a medium type (vdb, homogeneous)", m.type));
+        if (m.type == "vdb") {
+            r.read("vdb", m.vdb_path);
+            if (m.vdb_path.empty())
+                r.fail("medium.vdb",
+                       "is required: the OpenVDB file with the density grid");
+            m.vdb_path = relative_to_scene_file(file, m.vdb_path);
+            r.read("grid", m.grid);
+            if (r.has("transform")) {
+                const json& t = r.at("transform");
+                if (t.is_object() && t.contains("keys")) {
+                    read_object(t, "medium.transform", file, [&](ObjectReader& keyed) {
+                        if (keyed.has("keys"))
+                            m.transform_keys = read_transform_keys(
+                                keyed.at("keys"), "medium.transform.keys", file);
+                    });
+                } else {
+                    m.transform = read_transform(t, "medium.transform", file);
+                }
             }
+        } else {
+            if (r.has("transform"))
+                r.fail("medium.transform", "is for vdb media; give a homogeneous "
+                                           "medium's bounds in world space");
+            Vec3 lo = m.bounds.min, hi = m.bounds.max;
+            if (r.has("bounds")) {
+                const json& b = r.at("bounds");
+                if (!b.is_array() || b.size() != 2)
+                    r.fail("medium.bounds",
+                           "must be [[xmin,ymin,zmin],[xmax,ymax,zmax]]");
+                // Named: the reader keeps a reference to the object it reads.
+                const json corners = {{"min", b[0]}, {"max", b[1]}};
+                read_object(corners, "medium.bounds", file, [&](ObjectReader& lohi) {
+                    lohi.read_vec3("min", lo);
+                    lohi.read_vec3("max", hi);
+                });
+            }
+            m.bounds = Box3(lo, hi);
+            r.read("density", m.density);
         }
-    } else {
-        if (r.has("transform"))
-            r.fail("medium.transform",
-                   "is for vdb media; give a homogeneous medium's bounds in world space");
-        Vec3 lo = m.bounds.min, hi = m.bounds.max;
-        if (r.has("bounds")) {
-            const json& b = r.at("bounds");
-            if (!b.is_array() || b.size() != 2)
-                r.fail("medium.bounds", "must be [[xmin,ymin,zmin],[xmax,ymax,zmax]]");
-            // Named: the reader keeps a reference to the object it reads.
-            const json corners = {{"min", b[0]}, {"max", b[1]}};
-            ObjectReader lohi(corners, "medium.bounds", file);
-            lohi.read_vec3("min", lo);
-            lohi.read_vec3("max", hi);
-        }
-        m.bounds = Box3(lo, hi);
-        r.read("density", m.density);
-    }
-    r.read("density_scale", m.density_scale);
-    r.read_rgb("albedo", m.albedo);
-    r.read("g", m.g);
-    r.read("surface_density", m.surface_density);
+        r.read("density_scale", m.density_scale);
+        r.read_rgb("albedo", m.albedo);
+        r.read("g", m.g);
+        r.read("surface_density", m.surface_density);
+    });
 }
 
 /// A light's colour: finite and >= 0 (NaN passes `>= 0`, and an infinite
@@ -436,37 +463,39 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
         types.push_back(type);
     for (size_t i = 0; i < j.size(); ++i) {
         std::string path = format("lights[{}]", i);
-        ObjectReader r(j[i], path, file);
-        std::string type;
-        r.read("type", type);
-        LightReader reader = nullptr;
-        for (const auto& [name, read] : light_readers())
-            if (name == type) reader = read;
-        if (!reader)
-            r.fail(path + ".type",
-                   format("'{}' is not a light type ({}){}", type,
-                          OIIO::Strutil::join(types, ", "), did_you_mean(type, types)));
-        lights.push_back(reader(r, file));
+        read_object(j[i], path, file, [&](ObjectReader& r) {
+            std::string type;
+            r.read("type", type);
+            LightReader reader = nullptr;
+            for (const auto& [name, read] : light_readers())
+                if (name == type) reader = read;
+            if (!reader)
+                r.fail(path + ".type", format("'{}' is not a light type ({}){}", type,
+                                              OIIO::Strutil::join(types, ", "),
+                                              did_you_mean(type, types)));
+            lights.push_back(reader(r, file));
+        });
     }
 }
 
 void read_render(const json& j, const std::string& file, RenderSettings& s)
 {
-    ObjectReader r(j, "render", file);
-    r.read_integer("spp", s.spp, 1, 1 << 20);
-    r.read_integer("max_depth", s.max_depth, 1, 1 << 20);
-    r.read_integer("seed", s.seed, 0, std::numeric_limits<long long>::max());
-    std::string background = s.transparent ? "transparent" : "visible";
-    r.read("background", background);
-    if (background != "visible" && background != "transparent")
-        r.fail("render.background",
-               format("'{}' must be \"visible\" or \"transparent\"", background));
-    s.transparent = background == "transparent";
-    r.read("frames", s.frames);
-    std::vector<int> frames;
-    std::string error;
-    if (!s.frames.empty() && !parse_frames(s.frames, frames, error))
-        r.fail("render.frames", error);
+    read_object(j, "render", file, [&](ObjectReader& r) {
+        r.read_integer("spp", s.spp, 1, 1 << 20);
+        r.read_integer("max_depth", s.max_depth, 1, 1 << 20);
+        r.read_integer("seed", s.seed, 0, std::numeric_limits<long long>::max());
+        std::string background = s.transparent ? "transparent" : "visible";
+        r.read("background", background);
+        if (background != "visible" && background != "transparent")
+            r.fail("render.background",
+                   format("'{}' must be \"visible\" or \"transparent\"", background));
+        s.transparent = background == "transparent";
+        r.read("frames", s.frames);
+        std::vector<int> frames;
+        std::string error;
+        if (!s.frames.empty() && !parse_frames(s.frames, frames, error))
+            r.fail("render.frames", error);
+    });
 }
 
 /// A parser callback that refuses a key given twice in one object: the JSON
@@ -541,15 +570,14 @@ SceneDesc parse_scene(const std::string& text, const std::string& path)
     json root = parse_json(text, path);
     SceneDesc desc;
     desc.name = path;
-    {
-        ObjectReader r(root, "", path);
+    read_object(root, "", path, [&](ObjectReader& r) {
         if (r.has("camera"))
             read_camera(r.at("camera"), path, desc.camera, desc.camera_keys);
         if (!r.has("medium")) r.fail("medium", "is required");
         read_medium(r.at("medium"), path, desc.medium);
         if (r.has("lights")) read_lights(r.at("lights"), path, desc.lights);
         if (r.has("render")) read_render(r.at("render"), path, desc.render);
-    }
+    });
     validate_scene(desc);
     return desc;
 }
