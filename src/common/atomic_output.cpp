@@ -32,8 +32,7 @@ std::mutex g_slots_mutex;
 
 extern "C" void remove_temporaries_and_reraise(int signal_number)
 {
-    for (TemporarySlot& slot : g_temporaries)
-        if (slot.used.load(std::memory_order_acquire)) ::unlink(slot.path);
+    remove_temporaries_in_signal_handler();
     // SA_RESETHAND restored the default action: die of the same signal, so
     // the parent sees the usual status (130 for SIGINT).
     ::raise(signal_number);
@@ -107,6 +106,12 @@ bool flush_to_disk(const std::string& path, std::string& error)
 }
 
 } // namespace
+
+void remove_temporaries_in_signal_handler() noexcept
+{
+    for (TemporarySlot& slot : g_temporaries)
+        if (slot.used.load(std::memory_order_acquire)) ::unlink(slot.path);
+}
 
 std::string temporary_sibling(const std::string& final_path)
 {

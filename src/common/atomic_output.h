@@ -48,6 +48,10 @@ private:
     std::vector<Output> outputs_;
 };
 
+/// Removes the temporaries of every write in progress; async-signal-safe
+/// (unlink only), for fatal-signal handlers.
+void remove_temporaries_in_signal_handler() noexcept;
+
 /// Removes a temporary after a failed write; never throws.
 void discard_temporary(const std::string& temp_path) noexcept;
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <climits>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,7 @@
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
+#include "common/crash_report.h"
 #include "common/spelling.h"
 #include "denoise/pixel_repair.h"
 
@@ -24,6 +26,10 @@ namespace gk {
 namespace {
 
 constexpr const char* kModuleSuffix = ".so";
+
+/// The largest radius a plugin may declare: a window of 2 * 4096 + 1 pixels
+/// is beyond any image this tool filters in one piece.
+constexpr double kMaxRadius = 4096;
 
 /// Builds of each plugin above the baseline, best first: NAME<suffix>.so.
 /// plugins/CMakeLists.txt makes them; the suffix is the -march they use.
@@ -166,6 +172,15 @@ std::string check_param_desc(const gkd_param_desc& p)
                std::to_string(int(p.type));
     if (!(p.min_value <= p.max_value))
         return "parameter '" + name + "' has an empty range " + range_text(p);
+    // An int's value is converted to int, and the host sizes windows and
+    // margins from the radius.
+    const double int_limit = name == "radius" ? kMaxRadius : double(INT_MAX);
+    if (p.type == GKD_PARAM_INT && (p.min_value < -int_limit || p.max_value > int_limit))
+        return "int parameter '" + name + "' has the range " + range_text(p) +
+               ", beyond what the host takes (" + format_number(-int_limit) + " to " +
+               format_number(int_limit) + ")";
+    if (name == "radius" && p.type != GKD_PARAM_INT)
+        return "parameter 'radius' must be an int: the host sizes windows from it";
     if (!in_range(p, p.default_value))
         return "parameter '" + name + "' has default " + format_number(p.default_value) +
                " outside its range " + range_text(p);
@@ -230,6 +245,13 @@ std::string copy_table(const T* table, int count, const char* what, std::vector<
         T entry;
         std::memcpy(&entry, reinterpret_cast<const char*>(table) + size_t(i) * stride,
                     sizeof(T));
+        // C cannot tell a count past the end of its table; an entry that
+        // does not start with the table's entry size is the usual sign.
+        if (entry.struct_size != stride)
+            return std::string("has ") + what + " entry " + std::to_string(i) +
+                   " of size " + std::to_string(entry.struct_size) + " in a table of " +
+                   std::to_string(stride) + "-byte entries: is its count (" +
+                   std::to_string(count) + ") larger than the table?";
         out.push_back(entry);
     }
     return "";
@@ -462,7 +484,11 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
     job.progress_context = cancel ? const_cast<CancelCheck*>(&cancel) : nullptr;
     job.error            = message;
     job.error_size       = sizeof(message) - 1;
-    const int status     = desc_->run(&job);
+    int status           = GKD_RUN_FAILED;
+    {
+        CrashAttribution culprit("filter plugin '" + name_ + "' (" + path_ + "), in run");
+        status = desc_->run(&job);
+    }
     if (status == GKD_RUN_OK) return true;
     if (status == GKD_RUN_CANCELLED)
         error = "filter '" + name_ + "' was cancelled";
@@ -650,6 +676,9 @@ const FilterPlugin* PluginRegistry::find(const std::string& name,
             "cannot load filter plugin '" + path + "': " + (why ? why : "unknown error");
         return nullptr;
     }
+    // The descriptor and its tables are the plugin's memory: a wrong count
+    // can fault while we read them.
+    CrashAttribution culprit("filter plugin '" + path + "', reading its descriptor");
     auto entry =
         reinterpret_cast<gkd_filter_entry_fn>(dlsym(handle, GKD_FILTER_ENTRY_NAME));
     const gkd_filter_plugin* desc = entry ? entry() : nullptr;

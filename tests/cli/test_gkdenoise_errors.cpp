@@ -2,6 +2,7 @@
 // a non-zero exit status, and no output file.
 #include <catch2/catch.hpp>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imagebufalgo.h>
 
 #include "test_support.h"
@@ -89,6 +90,24 @@ TEST_CASE("a NaN returned by a plugin is refused, naming the plugin, and nothing
                              Catch::Contains("1 non-finite value") &&
                              Catch::Contains("x=5, y=0"));
     CHECK_FALSE(test::file_exists(out));
+}
+
+TEST_CASE("a plugin that crashes in run is named, and leaves no output or temporary",
+          "[errors]")
+{
+    const std::string in  = render_file("for_crash.exr"),
+                      out = test::scratch("crash_dir/crashed.exr");
+    REQUIRE(OIIO::Filesystem::create_directory(test::scratch("crash_dir")));
+    test::RunResult r = test::gkdenoise(in + " --denoise:filter=crash -o " + out,
+                                        std::string("GKDENOISE_PLUGIN_PATH=") +
+                                            GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    INFO(r.output);
+    CHECK(r.status != 0);
+    CHECK_THAT(r.output, Catch::Contains("crashed in filter plugin 'crash'") &&
+                             Catch::Contains("crash.so") && Catch::Contains("SIGSEGV"));
+    std::vector<std::string> left; // the output and its temporary both absent
+    OIIO::Filesystem::get_directory_entries(test::scratch("crash_dir"), left);
+    CHECK(left.empty());
 }
 
 TEST_CASE("a yes/no modifier takes true and false, and refuses other words", "[errors]")

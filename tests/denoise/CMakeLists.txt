@@ -21,6 +21,11 @@ gk_add_test_plugin(tiny GKD_FILTER_API_VERSION out_of_tree_plugin.c)
 gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1" out_of_tree_plugin.c)
 gk_add_test_plugin(version_one 1 v1_plugin.c)
 gk_add_test_plugin(poison GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_POISON)
+gk_add_test_plugin(crash GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_CRASH)
+gk_add_test_plugin(huge_radius GKD_FILTER_API_VERSION out_of_tree_plugin.c
+                   TEST_PLUGIN_HUGE_RADIUS)
+gk_add_test_plugin(overcounted GKD_FILTER_API_VERSION out_of_tree_plugin.c
+                   TEST_PLUGIN_OVERCOUNTED)
 
 add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
                                     test_volume_filter.cpp $<TARGET_OBJECTS:gk_catch_main>)

@@ -2,13 +2,29 @@
  * C, to show that <gkdenoise/filter_plugin.h> and its export macro compile as
  * C: out = gain * Lab. The CMake file builds it under several names and API
  * versions to exercise the host's checks, and as "poison", which returns a
- * NaN, to exercise gkdenoise's check of what plugins return. */
+ * NaN, to exercise gkdenoise's check of what plugins return. The other
+ * TEST_PLUGIN_ switches make the broken plugins a host must survive: one
+ * that crashes in run, one declaring a radius range past any int, one whose
+ * parameter count runs past its table. */
 #include <gkdenoise/filter_plugin.h>
 
-static const gkd_param_desc kParams[] = {
+/* One entry more than the table holds when TEST_PLUGIN_OVERCOUNTED: zeros,
+ * as the memory past a real table may be. */
+static const struct {
+    gkd_param_desc params[2];
+} kTable = {{
     {sizeof(gkd_param_desc), "gain", GKD_PARAM_FLOAT, 1.0, 0.0, 10.0, 1,
      "factor applied to L*, a* and b*"},
-};
+#ifdef TEST_PLUGIN_HUGE_RADIUS
+    {sizeof(gkd_param_desc), "radius", GKD_PARAM_INT, 1.0, 0.0, 1e300, 0,
+     "a window radius no int holds"},
+#endif
+}};
+#if defined(TEST_PLUGIN_HUGE_RADIUS) || defined(TEST_PLUGIN_OVERCOUNTED)
+#define NUM_PARAMS 2
+#else
+#define NUM_PARAMS 1
+#endif
 
 static const gkd_layer_desc kLab[] = {{sizeof(gkd_layer_desc), "indirect_lab", 3, 0}};
 
@@ -18,6 +34,9 @@ static int run(const gkd_filter_job* job)
     const float* lab = job->inputs[0].pixels;
     float* out       = job->outputs[0].pixels;
     long i;
+#ifdef TEST_PLUGIN_CRASH
+    if (n > 0) *(volatile float*)0 = lab[0]; /* a bug: a write through NULL */
+#endif
     for (i = 0; i < n; ++i) {
         out[i] = (float)job->params[0] * lab[i];
 #ifdef TEST_PLUGIN_POISON
@@ -36,8 +55,8 @@ static const gkd_filter_plugin kPlugin = {
     TEST_PLUGIN_NAME,
     "scales Lab by a gain (test plugin)",
     "Multiplies every channel by `gain`.",
-    1,
-    kParams,
+    NUM_PARAMS,
+    kTable.params,
     1,
     kLab,
     1,

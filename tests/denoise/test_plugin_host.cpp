@@ -203,6 +203,26 @@ TEST_CASE("a plugin built for API version 1 is refused naming versions 1 and 2")
     CHECK_THAT(error, Contains("uses version 2"));
 }
 
+TEST_CASE("a plugin whose radius range no int holds is refused, naming the range")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    CHECK(registry.find("huge_radius", error) == nullptr);
+    CHECK_THAT(error, Contains("huge_radius.so") && Contains("'radius'") &&
+                          Contains("1e+300") && Contains("4096"));
+}
+
+TEST_CASE("a parameter count past the end of the table is refused, not read as entries")
+{
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    std::string error;
+    CHECK(registry.find("overcounted", error) == nullptr);
+    CHECK_THAT(error, Contains("overcounted.so") && Contains("parameter entry 1") &&
+                          Contains("larger than the table"));
+}
+
 TEST_CASE("a plugin's progress callback can cancel its run")
 {
     const PluginRegistry registry =
