@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Faults, through the real programs: a full disk (ulimit -f makes writes past
-# the limit fail, as ENOSPC does) for each format we write, SIGTERM and SIGINT
-# during a write, and gkrender's outputs landing all or none. Each must end
+# the limit fail, as ENOSPC does) for each format we write, SIGTERM, SIGINT
+# and SIGKILL during a write, two processes writing one shot's folder, and
+# gkrender's outputs landing all or none. Each must end
 # with a clear error, a non-zero status, the old file intact and no
 # temporary left behind.
 set -u
@@ -50,6 +51,41 @@ for signal in TERM INT; do
         wait $pid; fail "SIG$signal: the write ended before a temporary was seen"
     fi
 done
+
+# --- kill -9 during a write: the old file stays whole ---------------------
+# Nothing can remove the temporary of a killed process; it keeps a hidden
+# name (.NAME.tmpPID.ext) and never replaces the output.
+echo old >"$work/killed.exr"
+"$gkdenoise" -q "$work/big.exr" -o "$work/killed.exr" &
+pid=$!
+for _ in $(seq 1 500); do ls -a "$work" | grep -q "\.killed\.tmp" && break; sleep 0.01; done
+if ls -a "$work" | grep -q "\.killed\.tmp"; then
+    kill -9 $pid; wait $pid
+    [ "$(cat "$work/killed.exr")" = old ] || fail "kill -9: the old file was replaced"
+    rm -f "$work"/.killed.tmp*
+else
+    wait $pid; fail "kill -9: the write ended before a temporary was seen"
+fi
+
+# --- a full disk under --write-vdb: OpenVDB does not report it; the reread does
+echo old >"$work/grid.vdb"
+(trap '' XFSZ; ulimit -f 8; exec "$gkrender" --scene cloud -q --write-vdb "$work/grid.vdb") \
+    >"$work/log" 2>&1 && fail "--write-vdb succeeded on a full disk"
+grep -q "cannot write '.*grid.vdb'" "$work/log" || { fail "--write-vdb full disk: no clear message"; cat "$work/log"; }
+[ "$(cat "$work/grid.vdb")" = old ] || fail "--write-vdb full disk: the old file was replaced"
+no_temporaries "--write-vdb full disk"
+
+# --- two processes writing different frames into one folder ---------------
+mkdir "$work/shot"
+"$gkrender" --scene cloud-anim --res 16x16 --spp 1 --no-guides -q --frames 1-3 -o "$work/shot/f.####.exr" &
+first=$!
+"$gkrender" --scene cloud-anim --res 16x16 --spp 1 --no-guides -q --frames 4-6 -o "$work/shot/f.####.exr" \
+    || fail "two writers: frames 4-6 failed"
+wait $first || fail "two writers: frames 1-3 failed"
+for f in 1 2 3 4 5 6; do
+    oiiotool --info "$work/shot/f.000$f.exr" >/dev/null 2>&1 || fail "two writers: frame $f missing or unreadable"
+done
+[ "$(ls -A "$work/shot" | wc -l)" -eq 6 ] || fail "two writers: $(ls -A "$work/shot")"
 
 # --- gkrender's outputs, all or none --------------------------------------
 echo old >"$work/keep.exr"
