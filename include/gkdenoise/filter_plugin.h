@@ -111,6 +111,14 @@ typedef struct gkd_filter_job {
     void* progress_context;
     char* error; /* on failure, a NUL-terminated message here */
     size_t error_size;
+    /* The pixels whose result the host uses: columns [region_x_begin,
+     * region_x_end) of rows [region_y_begin, region_y_end), never empty. A
+     * plugin may compute only those (reading any pixel it needs); the rest
+     * of each output may stay as the host passed it. Appended within
+     * version 2: a job whose struct_size ends before region_y_end comes
+     * from an older host and covers the whole image (plugin_job.h's
+     * job_region() reads it so). */
+    int region_x_begin, region_y_begin, region_x_end, region_y_end;
 } gkd_filter_job;
 
 /* The filter covers only the pixels that show the medium, as the paper's

@@ -36,7 +36,7 @@ int run(const gkd_filter_job* job)
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         const BilateralKernel kernel(lab, job->params[kSigmaL]);
         filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
-                                job->nthreads);
+                                job->nthreads, job_region(job));
         return 0;
     });
 }

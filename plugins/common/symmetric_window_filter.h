@@ -138,10 +138,14 @@ inline int symmetric_band_rows(int radius, int width)
 }
 
 /// The same result as filter_window(kernel, ...), for a symmetric kernel,
-/// with half the weight evaluations.
+/// with half the weight evaluations. Only the rows of `region` are written.
+/// Their sums receive terms from their own rows and the r rows above, so the
+/// bands that hold those rows run whole, on the whole image's band grid: the
+/// same terms in the same order as for the whole image, bit for bit.
 template <class Kernel>
 void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
-                             const SpatialKernel& spatial, float* out, int nthreads)
+                             const SpatialKernel& spatial, float* out, int nthreads,
+                             const PixelRegion& region)
 {
     const int r                           = spatial.radius();
     const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.width);
@@ -151,14 +155,17 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
 
     // Bands two apart never touch the same sum (symmetric_band_rows), so
     // the even bands run in parallel, then the odd ones.
-    const int band_rows = symmetric_band_rows(r, src.width);
-    const int bands     = (src.height + band_rows - 1) / band_rows;
+    const int band_rows  = symmetric_band_rows(r, src.width);
+    const int first_band = std::max(0, region.y_begin - r) / band_rows;
+    const int end_band   = (region.y_end - 1) / band_rows + 1;
     for (int parity = 0; parity < 2; ++parity) {
-        const int count = (bands - parity + 1) / 2;
+        // The bands of this parity in [first_band, end_band).
+        const int first = first_band + ((first_band % 2) != parity);
+        const int count = first < end_band ? (end_band - first + 1) / 2 : 0;
         for_each_index(
             count, nthreads,
             [&](int k) {
-                const int y0 = (2 * k + parity) * band_rows;
+                const int y0 = (first + 2 * k) * band_rows;
                 const int y1 = std::min(src.height, y0 + band_rows);
                 for (int y = y0; y < y1; ++y)
                     for (int x0 = 0; x0 < src.width; x0 += kLanes) {
@@ -172,7 +179,8 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
             },
             1);
     }
-    for_each_row(src.height, nthreads, [&](int y) {
+    for_each_row(region.y_end - region.y_begin, nthreads, [&](int row) {
+        const int y = region.y_begin + row;
         for (int x0 = 0; x0 < src.width; x0 += kLanes) {
             const size_t c = src.index(x0, y);
             write_mean(sums.at(c), load_lab(src.view(), c), c,

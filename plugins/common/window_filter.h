@@ -27,6 +27,8 @@
 #include <OpenImageIO/parallel.h>
 #include <OpenImageIO/simd.h>
 
+#include "pixel_region.h"
+
 namespace gkf {
 
 // The widest vectors this module is compiled for: 16 lanes in the x86-64-v4
@@ -278,15 +280,21 @@ inline void filter_block(const Kernel& kernel, const Planes3& src,
 } // namespace detail
 
 /// out(x) = sum_y w(x,y) Lab(y) / sum_y w(x,y) over the (2r+1)^2 window of
-/// every pixel x, clipped to the image. `src` must be padded by
-/// padding_for_radius(r); `out` is interleaved Lab.
+/// every pixel x of `region` (and the rest of its blocks), clipped to the
+/// image. `src` must be padded by padding_for_radius(r); `out` is
+/// interleaved Lab. Each pixel's sum depends on its window alone, and the
+/// blocks keep the whole image's grid, so a region's pixels come out as the
+/// whole image's do, bit for bit.
 template <class Kernel>
 void filter_window(const Kernel& kernel, const Planes3& src, const SpatialKernel& spatial,
-                   float* out, int nthreads)
+                   float* out, int nthreads, const PixelRegion& region)
 {
-    const int r = spatial.radius();
-    for_each_row(src.height, nthreads, [&](int y) {
-        for (int x0 = 0; x0 < src.width; x0 += kLanes) {
+    const int r             = spatial.radius();
+    const int first_block   = region.x_begin / kLanes * kLanes;
+    const int region_height = region.y_end - region.y_begin;
+    for_each_row(region_height, nthreads, [&](int row) {
+        const int y = region.y_begin + row;
+        for (int x0 = first_block; x0 < region.x_end; x0 += kLanes) {
             if (block_needs_clipping(x0, r, src.width))
                 detail::filter_block<true>(kernel, src, spatial, x0, y, out);
             else

@@ -101,7 +101,8 @@ int run(const gkd_filter_job* job)
             gaussian_prefilter(lab, job->params[kPreScale] * sigma_d, pad, job->nthreads);
         const SpatialKernel spatial(radius, sigma_d);
         const BilateralKernel kernel(estimate, job->params[kSigmaL]);
-        filter_window(kernel, lab, spatial, output_pixels(job, 0), job->nthreads);
+        filter_window(kernel, lab, spatial, output_pixels(job, 0), job->nthreads,
+                      job_region(job));
         return 0;
     });
 }

@@ -101,7 +101,7 @@ int run(const gkd_filter_job* job)
         const GradientKernel kernel{lab.view(), gradient.view(), has.data(),
                                     scale(kSigmaL), scale(kSigmaG)};
         filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
-                                job->nthreads);
+                                job->nthreads, job_region(job));
         return 0;
     });
 }

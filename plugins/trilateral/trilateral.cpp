@@ -113,7 +113,7 @@ struct TrilateralKernel {
 };
 
 void trilateral_pass(const Planes3& lab, double sigma_s, const gkd_filter_job& job,
-                     int radius, float* out)
+                     int radius, const PixelRegion& region, float* out)
 {
     const int pad    = padding_for_radius(radius);
     const Plane road = rank_ordered_differences(lab, pad);
@@ -123,7 +123,7 @@ void trilateral_pass(const Planes3& lab, double sigma_s, const gkd_filter_job& j
     };
     const TrilateralKernel kernel{lab.view(), road.data(), scale(kSigmaR), scale(kSigmaI),
                                   scale(kSigmaJ)};
-    filter_window(kernel, lab, spatial, out, job.nthreads);
+    filter_window(kernel, lab, spatial, out, job.nthreads, region);
 }
 
 int run(const gkd_filter_job* job)
@@ -132,10 +132,15 @@ int run(const gkd_filter_job* job)
         const int pad = padding_for_radius(radius);
         const Planes3 noisy =
             deinterleave(input_pixels(job, 0), job->width, job->height, pad);
-        trilateral_pass(noisy, job->params[kSigmaS], *job, radius, output_pixels(job, 0));
+        // The second pass reads the first's result over its windows, and
+        // the impulse detector one pixel beyond them.
+        const PixelRegion region = job_region(job);
+        trilateral_pass(noisy, job->params[kSigmaS], *job, radius,
+                        region.grown(radius + 1, job->width, job->height),
+                        output_pixels(job, 0));
         const Planes3 first =
             deinterleave(output_pixels(job, 0), job->width, job->height, pad);
-        trilateral_pass(first, job->params[kSigmaS2], *job, radius,
+        trilateral_pass(first, job->params[kSigmaS2], *job, radius, region,
                         output_pixels(job, 0));
         return 0;
     });

@@ -423,17 +423,48 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
     return true;
 }
 
-/// Runs `plugin` on `inputs`. A filter of Lab gets the indirect light in Lab
-/// and its result is brought back to linear; the result is, per light layer
-/// it filtered ("direct", "indirect"), that layer in linear RGB.
+/// Columns [x_begin, x_end) of rows [y_begin, y_end).
+struct PixelBox {
+    int x_begin = 0, y_begin = 0, x_end = 0, y_end = 0;
+    bool empty() const { return x_end <= x_begin || y_end <= y_begin; }
+};
+
+/// The bounding box of the pixels whose mask value `selected` accepts.
+template <class Selected>
+PixelBox mask_bounds(const std::vector<float>& mask, int width, int height,
+                     Selected selected)
+{
+    PixelBox box{width, height, 0, 0};
+    for (int y = 0; y < height; ++y) {
+        const float* row = mask.data() + size_t(y) * width;
+        int first = 0, last = width - 1;
+        while (first < width && !selected(row[first]))
+            ++first;
+        if (first == width) continue;
+        while (!selected(row[last]))
+            --last;
+        box = {std::min(box.x_begin, first), std::min(box.y_begin, y),
+               std::max(box.x_end, last + 1), y + 1};
+    }
+    return box;
+}
+
+/// Runs `plugin` on `inputs`, for the pixels of `region`. A filter of Lab
+/// gets the indirect light in Lab and its result is brought back to linear;
+/// the result is, per light layer it filtered ("direct", "indirect"), that
+/// layer in linear RGB, zero where the plugin left it.
 bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
-                const Inputs& inputs, const DenoiseParams& params,
+                const Inputs& inputs, const PixelBox& region, const DenoiseParams& params,
                 const std::string& space, const std::string& xyz_space, int nthreads,
                 std::map<std::string, std::vector<float>>& results, std::string& error,
                 const CancelCheck& progress = {})
 {
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
+    layers.region_x_begin = region.x_begin;
+    layers.region_y_begin = region.y_begin;
+    layers.region_x_end   = region.x_end;
+    layers.region_y_end   = region.y_end;
     std::vector<float> lab;
     if (plugin.reads("indirect_lab")) {
         lab = inputs.at("indirect");
@@ -597,20 +628,40 @@ bool average_over_window(const FilterSetup& filters, const ImageSpec& spec,
     return true;
 }
 
+/// Where each filter's result is used: for the paper's filters, the chosen
+/// one where mask > 0 and the bilateral where mask < 1, each as the bounding
+/// box of those pixels (empty: the filter does not run). The filters compute
+/// only there, with the same result as over the whole frame
+/// (GKDENOISE_WHOLE_FRAME=1 runs them whole, to check that).
+void filter_regions(const FilterSetup& filters, const Inputs& inputs, PixelBox& medium,
+                    PixelBox& empty)
+{
+    const PixelBox whole{0, 0, inputs.width, inputs.height};
+    medium = whole;
+    empty  = PixelBox{};
+    if (!filters.bilateral) return;
+    const std::vector<float>& mask = inputs.at("mask");
+    medium =
+        mask_bounds(mask, inputs.width, inputs.height, [](float m) { return m > 0; });
+    empty = mask_bounds(mask, inputs.width, inputs.height, [](float m) { return m < 1; });
+    const char* whole_frame = std::getenv("GKDENOISE_WHOLE_FRAME");
+    if (whole_frame && std::string(whole_frame) == "1") {
+        if (!medium.empty()) medium = whole;
+        if (!empty.empty()) empty = whole;
+    }
+}
+
 /// The chosen filter where it applies and, for the paper's filters, the
-/// bilateral elsewhere (each runs only if some pixel needs it), blended by
-/// the mask: the filtered light layers, by name.
+/// bilateral elsewhere (filter_regions), blended by the mask: the filtered
+/// light layers, by name.
 bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
                   const DenoiseParams& params, const std::string& space,
                   const std::string& xyz_space, int nthreads, ProgressBar& progress,
                   std::map<std::string, std::vector<float>>& filtered, std::string& error)
 {
-    bool any_medium = true, any_empty = false;
-    if (filters.bilateral) {
-        const std::vector<float>& mask = inputs.at("mask");
-        any_medium = std::any_of(mask.begin(), mask.end(), [](float m) { return m > 0; });
-        any_empty  = std::any_of(mask.begin(), mask.end(), [](float m) { return m < 1; });
-    }
+    PixelBox medium, empty;
+    filter_regions(filters, inputs, medium, empty);
+    const bool any_medium = !medium.empty(), any_empty = !empty.empty();
     long long filter_steps            = 0; // of the chosen filter's 80, shown so far
     const CancelCheck filter_progress = [&](double fraction) {
         const long long steps = std::clamp<long long>(std::llround(80 * fraction), 0, 80);
@@ -620,12 +671,13 @@ bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
     };
     std::map<std::string, std::vector<float>> fallback;
     if (any_medium &&
-        !run_filter(*filters.chosen, filters.chosen_values, inputs, params, space,
+        !run_filter(*filters.chosen, filters.chosen_values, inputs, medium, params, space,
                     xyz_space, nthreads, filtered, error, filter_progress))
         return false;
     progress.advance(80 - filter_steps);
-    if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
-                                 params, space, xyz_space, nthreads, fallback, error))
+    if (any_empty &&
+        !run_filter(*filters.bilateral, filters.bilateral_values, inputs, empty, params,
+                    space, xyz_space, nthreads, fallback, error))
         return false;
     progress.advance(10);
     if (!any_medium)

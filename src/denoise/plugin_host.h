@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -20,6 +21,11 @@ using ParamStrings = std::map<std::string, std::string>;
 struct LayerImages {
     std::map<std::string, const float*> inputs;
     std::map<std::string, float*> outputs;
+    /// The pixels whose output the caller uses, clipped to the image: a
+    /// plugin may leave the rest of its outputs as given.
+    int region_x_begin = 0, region_y_begin = 0;
+    int region_x_end = std::numeric_limits<int>::max(),
+        region_y_end = std::numeric_limits<int>::max();
 };
 
 /// Called with the fraction done; returning true asks the plugin to stop.

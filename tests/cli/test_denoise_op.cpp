@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 
 #include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -123,6 +125,49 @@ TEST_CASE("mask 1 gives the chosen filter, mask 0 the bilateral, 0.5 their avera
     for (size_t i = 0; i < average.size(); ++i)
         average[i] = 0.5f * (chosen[i] + bilateral[i]);
     check_close(channels_of(denoised(f, half), "indirect_denoised"), average);
+}
+
+/// Every value of `image`, all channels, in file order.
+std::vector<float> all_values(const ImageBuf& image)
+{
+    std::vector<float> values(size_t(image.spec().image_pixels()) *
+                              size_t(image.nchannels()));
+    REQUIRE(image.get_pixels(image.roi(), TypeFloat, values.data()));
+    return values;
+}
+
+TEST_CASE(
+    "filtering only where each filter's result is used changes no bit of the output",
+    "[pipeline]")
+{
+    Fixture f;
+    const std::string filter =
+        GENERATE("gradient", "bilateral", "extbilateral", "trilateral");
+    // Mask 0, mask 1, and a disc of medium with a soft edge in a 40x32 frame,
+    // so that each filter's bounding box is a part of the frame.
+    const float constant = GENERATE(0.0f, 1.0f, -1.0f);
+    ImageBuf src         = test::make_render({40, 32, std::max(constant, 0.0f)});
+    if (constant < 0) {
+        const int mask = src.spec().channelindex("mask.Y");
+        REQUIRE(mask >= 0);
+        for (int y = 0; y < 32; ++y)
+            for (int x = 0; x < 40; ++x) {
+                const float d = std::hypot(x - 24.0f, y - 12.0f);
+                float pixel[64];
+                src.getpixel(x, y, pixel, src.nchannels());
+                pixel[mask] = std::clamp(8.0f - d, 0.0f, 1.0f);
+                src.setpixel(x, y, pixel, src.nchannels());
+            }
+    }
+    INFO(filter << ", mask " << (constant < 0 ? "disc" : std::to_string(constant)));
+    REQUIRE(src.nchannels() <= 64);
+    ::setenv("GKDENOISE_WHOLE_FRAME", "1", 1);
+    const ImageBuf whole = denoised(f, src, filter);
+    ::unsetenv("GKDENOISE_WHOLE_FRAME");
+    const ImageBuf restricted  = denoised(f, src, filter);
+    const std::vector<float> a = all_values(restricted), b = all_values(whole);
+    REQUIRE(a.size() == b.size());
+    CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
 }
 
 TEST_CASE("beauty is direct plus the filtered indirect and alpha is untouched",

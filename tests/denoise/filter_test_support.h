@@ -119,6 +119,29 @@ inline std::vector<float> run_filter(const std::string& name, const LabImage& im
     return out;
 }
 
+/// Runs filter `name` for the pixels of `region` (LayerImages' region); the
+/// rest of the output holds what the host passed (zeros) or whatever the
+/// plugin computed beyond the region.
+inline std::vector<float> run_filter_in_region(const std::string& name,
+                                               const LabImage& img,
+                                               const LayerImages& region,
+                                               int nthreads = 2)
+{
+    std::string error;
+    const FilterPlugin* plugin = built_plugins().find(name, error);
+    INFO(error);
+    REQUIRE(plugin);
+    std::vector<double> params;
+    REQUIRE(plugin->resolve_params({}, params, error));
+    std::vector<float> out(img.lab.size(), 0.0f);
+    LayerImages layers             = region;
+    layers.inputs["indirect_lab"]  = img.lab.data();
+    layers.inputs["gradient"]      = img.gradient.data();
+    layers.outputs["indirect_lab"] = out.data();
+    REQUIRE(plugin->run(img.width, img.height, layers, params, nthreads, error));
+    return out;
+}
+
 /// Largest absolute difference of two equally sized buffers.
 inline double max_abs_difference(const std::vector<float>& a, const std::vector<float>& b)
 {
