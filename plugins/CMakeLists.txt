@@ -45,7 +45,11 @@ function(gk_add_filter_module target output_name march)
         target_compile_options(${target} PRIVATE -march=${march})
     endif()
     target_link_libraries(${target} PRIVATE OpenImageIO::OpenImageIO_Util)
-    target_link_options(${target} PRIVATE -Wl,--no-undefined)
+    # A missing symbol fails the build, not a dlopen. Not with clang's
+    # sanitizers or fuzzer coverage, whose runtimes the executable provides.
+    if(NOT ((GK_SANITIZE OR GK_FUZZ) AND CMAKE_CXX_COMPILER_ID MATCHES "Clang"))
+        target_link_options(${target} PRIVATE -Wl,--no-undefined)
+    endif()
     install(TARGETS ${target} LIBRARY DESTINATION ${GK_PLUGIN_SUBDIR})
     add_dependencies(gk_filter_plugins ${target})
 endfunction()

@@ -136,7 +136,9 @@ inline void distance_row(const RegressionInputs& in, int width, int height, int 
     const int x_lo = std::clamp(-dx, xa, xb), x_hi = std::clamp(width - dx, x_lo, xb);
     for (int x = xa; x < x_lo; ++x)
         out[x - xa] = pixel(x, std::clamp(x + dx, 0, width - 1));
-    {
+    // None needs no clamp where |dx| exceeds the image (found by fuzzing: q
+    // would point before the plane, undefined even when nothing is read).
+    if (x_lo < x_hi) {
         // Both p and q indices stay inside the planes: q = p + dx >= 0 here.
         const size_t p = row + size_t(x_lo), q = qrow + size_t(x_lo + dx);
         const float* __restrict u[3]  = {in.weight_source.c[0] + p,
