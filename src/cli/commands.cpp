@@ -436,6 +436,23 @@ bool denoise_params(Session& s, const Invocation& inv, DenoiseParams& params)
     return true;
 }
 
+/// --denoise on an image nothing else holds: the result replaces it on the
+/// stack, written into the same buffer where it has room (denoise_op.h).
+bool denoise_in_place(Session& s, const Invocation& inv, const DenoiseParams& params)
+{
+    std::vector<StackImage> popped;
+    if (!s.pop(1, inv.token, inv.command.name, popped)) return false;
+    StackImage image = std::move(popped[0]);
+    if (!denoise(*image.buf, *image.buf, params, {}, s.options.threads))
+        return s.fail(inv.token,
+                      format("{}: {}", inv.command.name, image.buf->geterror()));
+    image.label = inv.command.name;
+    image.token = inv.token;
+    image.used  = false;
+    s.push(std::move(image));
+    return true;
+}
+
 bool action_denoise(Session& s, const Invocation& inv)
 {
     DenoiseParams params;
@@ -444,12 +461,23 @@ bool action_denoise(Session& s, const Invocation& inv)
     if (!denoise_params(s, inv, params)) return false;
     int window = 0;
     if (!modifier_int(s, inv, "frames", 0, 0, kMaxWindow, window)) return false;
+    // A file read just before: its pixels come with room for the layers the
+    // run adds (not for a window's frame, which later frames read as it is).
+    if (StackImage& top = s.stack.back(); top.unread) {
+        const std::vector<std::string> spare =
+            window > 0 ? std::vector<std::string>{}
+                       : denoised_channels(top.buf->spec(), params);
+        if (!s.read_pixels(top, spare)) return false;
+    }
     if (window > 0 &&
         !s.frame_window(s.stack.back(), window, inv.token, params.earlier, params.later))
         return false;
-    bool ok = apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
-        return denoise(dst, *in[0].buf, params, {}, s.options.threads);
-    });
+    const bool ok =
+        s.stack.back().buf.use_count() == 1
+            ? denoise_in_place(s, inv, params)
+            : apply(s, inv, 1, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
+                  return denoise(dst, *in[0].buf, params, {}, s.options.threads);
+              });
     if (!ok) return false;
     // The filtered layer is stored like the layer it was made from.
     StackImage& top  = s.stack.back();

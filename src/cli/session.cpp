@@ -45,6 +45,11 @@ void Session::note(const std::string& message)
 
 bool Session::read_file(const std::string& filename, int token, StackImage& image)
 {
+    return read_header(filename, token, image) && read_pixels(image, {});
+}
+
+bool Session::read_header(const std::string& filename, int token, StackImage& image)
+{
     auto buf = std::make_shared<ImageBuf>(filename);
     // An image that cannot fit is refused with the figure, not std::bad_alloc.
     if (buf->init_spec(filename, 0, 0)) {
@@ -58,10 +63,84 @@ bool Session::read_file(const std::string& filename, int token, StackImage& imag
                                filename, buf->spec().width, buf->spec().height,
                                buf->spec().nchannels, bytes / 1e9, physical / 1e9));
     }
-    if (!buf->read(0, 0, /*force=*/true))
-        return fail(token, format("cannot read '{}': {}", filename, buf->geterror()));
-    image                   = StackImage{buf, {}, filename, token};
-    const ImageSpec& native = buf->nativespec();
+    image        = StackImage{buf, {}, filename, token};
+    image.unread = true;
+    return true;
+}
+
+namespace {
+
+/// Whether the first command after `token` that uses the stack is --denoise:
+/// options (-v, --threads N, --colorconfig FILE...) in between do not.
+bool next_is_denoise(const std::vector<std::string>& args, int token)
+{
+    for (size_t next = size_t(token) + 1; next < args.size();) {
+        CommandToken command;
+        std::string error;
+        if (!is_command(args[next]) || !parse_command_token(args[next], command, error))
+            return false;
+        if (command.name == "--denoise") return true;
+        const CommandSpec* spec = find_command(command.name);
+        if (!spec || (spec->group != "Options" && spec->name != "--colorconfig"))
+            return false;
+        next += 1 + size_t(spec->nargs);
+    }
+    return false;
+}
+
+/// `buf` holds the header of `filename`; reads its pixels into a float image
+/// with `spare` zero channels after the file's.
+bool read_with_spare_channels(ImageBuf& buf, const std::string& filename,
+                              const std::vector<std::string>& spare, int nthreads,
+                              std::string& error)
+{
+    ImageSpec spec          = buf.spec();
+    const int file_channels = spec.nchannels;
+    for (const std::string& name : spare)
+        spec.channelnames.push_back(name);
+    spec.nchannels = int(spec.channelnames.size());
+    ImageBuf grown(filename, spec, InitializePixels::No);
+    auto input = ImageInput::open(filename);
+    if (!input) {
+        error = OIIO::geterror();
+        return false;
+    }
+    input->threads(nthreads);
+    float* pixels = static_cast<float*>(grown.localpixels());
+    if (!input->read_image(0, 0, 0, file_channels, TypeFloat, pixels,
+                           spec.pixel_bytes())) {
+        error = input->geterror();
+        return false;
+    }
+    const size_t n = size_t(spec.image_pixels()), stride = size_t(spec.nchannels);
+    parallel_for(size_t(0), n, [&](size_t i) {
+        std::fill_n(pixels + i * stride + file_channels, spare.size(), 0.0f);
+    });
+    buf.swap(grown);
+    return true;
+}
+
+} // namespace
+
+bool Session::read_pixels(StackImage& image, const std::vector<std::string>& spare)
+{
+    ImageBuf& buf               = *image.buf;
+    const std::string& filename = image.label;
+    // The file's formats: spec() may be the image cache's float copy's.
+    const ImageSpec& header = buf.nativespec();
+    const bool float_only   = header.format == TypeFloat && header.channelformats.empty();
+    std::string error;
+    Timer timer;
+    if (!spare.empty() && float_only && !header.deep) {
+        if (!read_with_spare_channels(buf, filename, spare, options.threads, error))
+            return fail(image.token, format("cannot read '{}': {}", filename, error));
+    } else if (!buf.read(0, 0, /*force=*/true)) {
+        return fail(image.token,
+                    format("cannot read '{}': {}", filename, buf.geterror()));
+    }
+    image.unread = false;
+    reading_seconds_ += timer();
+    const ImageSpec& native = buf.nativespec();
     for (int c = 0; c < native.nchannels; ++c)
         image.formats[native.channel_name(c)] = native.channelformat(c);
     note(format("read {} ({}x{}, {} channels)", filename, native.width, native.height,
@@ -76,10 +155,13 @@ bool Session::push_file(const std::string& filename, int token)
         cached->second.used = true;
         image               = cached->second.image;
         image.token         = token;
-    } else if (!read_file(filename, token, image)) {
+    } else if (!read_header(filename, token, image)) {
         return false;
     } else if (window_sources_.count(args_[size_t(token)])) {
+        if (!read_pixels(image, {})) return false;
         window_cache_[filename] = {image, true}; // a later frame's neighbour
+    } else if (!next_is_denoise(args_, token) && !read_pixels(image, {})) {
+        return false;
     }
     stack.push_back(std::move(image));
     return true;
@@ -263,10 +345,14 @@ bool Session::run_frame(const std::vector<std::string>& tokens)
                                   spec->nargs, spec->name, spec->synopsis));
         inv.args.assign(tokens.begin() + i + 1, tokens.begin() + i + 1 + spec->nargs);
         Timer timer;
+        reading_seconds_ = 0;
         if (!spec->action(*this, inv)) return false;
         if (options.runstats)
-            std::fprintf(stderr, "gkdenoise: %s took %.3fs\n", spec->name.c_str(),
-                         timer());
+            std::fprintf(
+                stderr, "gkdenoise: %s took %.3fs%s\n", spec->name.c_str(), timer(),
+                reading_seconds_ > 0
+                    ? format(" (reading its input {:.3f}s)", reading_seconds_).c_str()
+                    : "");
         if (stopped_) return true;
         i += 1 + spec->nargs;
     }

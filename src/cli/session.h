@@ -25,6 +25,10 @@ struct StackImage {
     std::string label;                             // file name or producing command
     int token = 0;                                 // where it was pushed
     bool used = false;                             // consumed, written or inspected
+    /// Header only, pixels not read: a file read just before --denoise,
+    /// which reads them itself (Session::read_pixels) with room for its
+    /// layers, and no other command sees such an image.
+    bool unread = false;
 };
 
 /// Options that later commands read; set by -d, --compression, --threads...
@@ -63,7 +67,13 @@ public:
     void note(const std::string& message); // only with -v
 
     /// Reads `filename` and pushes it (from the frame window's cache if there).
+    /// Before --denoise only its header is read (StackImage::unread).
     bool push_file(const std::string& filename, int token);
+
+    /// Reads the pixels of an unread image, with `spare_channels` (zeros)
+    /// after the file's when every channel is float, so that a command that
+    /// adds those channels writes in place instead of copying the frame.
+    bool read_pixels(StackImage& image, const std::vector<std::string>& spare_channels);
 
     /// --denoise:frames=K: up to K frames before and after this one of the
     /// sequence `image` was read from, nearest first, each read once per run
@@ -96,6 +106,7 @@ private:
         bool used = false; // by the frame being run
     };
     bool read_file(const std::string& filename, int token, StackImage& out);
+    bool read_header(const std::string& filename, int token, StackImage& out);
     /// After a frame: drops the files its window did not use.
     void evict_window();
 
@@ -113,9 +124,10 @@ private:
     std::unique_ptr<ColorContext> color_;
     std::unique_ptr<OIIO::ColorConfig> oiio_color_;
     std::unique_ptr<PluginRegistry> plugins_;
-    bool stopped_  = false;
-    bool sequence_ = false; // the command line has frame wildcards
-    int frame_     = -1;    // frame number being run, -1 without a sequence
+    bool stopped_           = false;
+    double reading_seconds_ = 0;     // by the command running, of files it read itself
+    bool sequence_          = false; // the command line has frame wildcards
+    int frame_              = -1;    // frame number being run, -1 without a sequence
     std::set<std::string> window_sources_;            // the sequences a window reads
     std::map<std::string, CachedFrame> window_cache_; // file name -> image
 };

@@ -522,17 +522,13 @@ void blend(std::vector<float>& chosen, const std::vector<float>& bilateral,
     });
 }
 
-// Output channel indices for "<layer>_denoised.{R,G,B}" of each filtered
-// light layer: existing ones are overwritten (denoising a denoised file),
-// missing ones appended.
-bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
-                         const std::vector<std::string>& layers,
-                         std::vector<std::vector<int>>& denoised, int nthreads,
-                         std::string& error)
+/// The channels of `spec` after "<layer>_denoised.{R,G,B}" of each filtered
+/// light layer are added: existing ones are overwritten (denoising a
+/// denoised file), missing ones appended; `denoised` gets their indices.
+std::vector<std::string> with_denoised_channels(const ImageSpec& spec,
+                                                const std::vector<std::string>& layers,
+                                                std::vector<std::vector<int>>& denoised)
 {
-    const ImageSpec& spec = in.spec();
-    std::vector<int> order(spec.nchannels);
-    std::iota(order.begin(), order.end(), 0);
     std::vector<std::string> channel_names = spec.channelnames;
     for (const std::string& layer : layers) {
         denoised.emplace_back();
@@ -540,18 +536,35 @@ bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
             std::string name = layer_channel(layer + kDenoisedSuffix, suffix);
             int index        = spec.channelindex(name);
             if (index < 0) {
-                index = int(order.size());
-                order.push_back(-1);
+                index = int(channel_names.size());
                 channel_names.push_back(name);
             }
             denoised.back().push_back(index);
         }
     }
-    if (!ImageBufAlgo::channels(out, in, int(order.size()), order, {}, channel_names,
+    return channel_names;
+}
+
+/// `out` as `in` with the denoised channels; nothing to do when `out` is
+/// `in` and has them all.
+bool add_denoised_layers(ImageBuf& out, const ImageBuf& in,
+                         const std::vector<std::string>& layers,
+                         std::vector<std::vector<int>>& denoised, int nthreads,
+                         std::string& error)
+{
+    const ImageSpec& spec = in.spec();
+    const std::vector<std::string> channel_names =
+        with_denoised_channels(spec, layers, denoised);
+    if (&out == &in && int(channel_names.size()) == spec.nchannels) return true;
+    std::vector<int> order(channel_names.size(), -1);
+    std::iota(order.begin(), order.begin() + spec.nchannels, 0);
+    ImageBuf copy;
+    if (!ImageBufAlgo::channels(copy, in, int(order.size()), order, {}, channel_names,
                                 false, nthreads)) {
-        error = out.geterror();
+        error = copy.geterror();
         return false;
     }
+    out.swap(copy);
     return true;
 }
 
@@ -687,21 +700,33 @@ bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
     return true;
 }
 
-/// A copy of `in` with "<layer>_denoised" per filtered light layer, and the
-/// colour with each filtered light layer swapped for its filtered version.
+/// The file layer of each light layer `filtered_lights` names, in the order
+/// the "_denoised" layers are added.
+std::vector<std::string>
+denoised_file_layers(const std::vector<std::string>& filtered_lights,
+                     const DenoiseParams& params)
+{
+    std::vector<std::string> file_layers;
+    for (const std::string& light : filtered_lights) {
+        const std::string layer = params.layers.file_layer(light);
+        file_layers.push_back(layer.empty() ? light : layer);
+    }
+    return file_layers;
+}
+
+/// `in` with "<layer>_denoised" per filtered light layer, and the colour with
+/// each filtered light layer swapped for its filtered version; into `out`,
+/// which may be `in` itself.
 bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
               const LayerChannels& channels, const Inputs& inputs,
               const std::map<std::string, std::vector<float>>& filtered,
               const DenoiseParams& params, int nthreads, std::string& error)
 {
-    const std::vector<std::string> lights = {"direct", "indirect"};
-    std::vector<std::string> filtered_lights, file_layers;
-    for (const std::string& light : lights)
-        if (filtered.count(light)) {
-            filtered_lights.push_back(light);
-            const std::string layer = params.layers.file_layer(light);
-            file_layers.push_back(layer.empty() ? light : layer);
-        }
+    std::vector<std::string> filtered_lights;
+    for (const std::string& light : {"direct", "indirect"})
+        if (filtered.count(light)) filtered_lights.push_back(light);
+    const std::vector<std::string> file_layers =
+        denoised_file_layers(filtered_lights, params);
     std::vector<std::vector<int>> denoised;
     if (!add_denoised_layers(out, in, file_layers, denoised, nthreads, error))
         return false;
@@ -892,7 +917,10 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     if (!filter_frame(filters, inputs, params, space, xyz_space, nthreads, progress,
                       filtered, error))
         return fail_plain(error);
-    ImageBuf out;
+    // In place when the caller passes one flat image as both (denoise_op.h).
+    const bool in_place = &dst == &src && !src.deep();
+    ImageBuf copy;
+    ImageBuf& out = in_place ? dst : copy;
     if (!assemble(out, *in, roi, channels, inputs, filtered, params, nthreads, error))
         return fail_plain(error);
     add_denoise_metadata(out.specmod(), filters, space);
@@ -901,8 +929,30 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
         return fail_plain(error);
     progress.advance(5);
     progress.finish();
-    dst.swap(out);
+    if (!in_place) dst.swap(out);
     return true;
+}
+
+std::vector<std::string> denoised_channels(const ImageSpec& spec,
+                                           const DenoiseParams& given)
+{
+    DenoiseParams params = given;
+    params.warn          = {}; // the run itself says what it chose and why
+    params.note          = {};
+    std::string error;
+    FilterSetup filters;
+    if (spec.deep || !params.plugins || !params.color ||
+        !apply_preset(spec, "", params, error) ||
+        !setup_filters(params, filter_name(spec, params, ""), filters, error))
+        return {};
+    std::vector<std::string> lights;
+    for (const char* light : {"direct", "indirect"})
+        for (const gkd_layer_desc& l : filters.chosen->outputs())
+            if (light_of(l.name) == light) lights.push_back(light);
+    std::vector<std::vector<int>> indices;
+    const std::vector<std::string> all =
+        with_denoised_channels(spec, denoised_file_layers(lights, params), indices);
+    return {all.begin() + spec.nchannels, all.end()};
 }
 
 ImageBuf denoise(const ImageBuf& src, const DenoiseParams& params, ROI roi, int nthreads)

@@ -86,6 +86,17 @@ constexpr const char* kDenoisedSuffix = "_denoised";
 bool denoise(OIIO::ImageBuf& dst, const OIIO::ImageBuf& src, const DenoiseParams& params,
              OIIO::ROI roi = {}, int nthreads = 0);
 
+/// With dst and src the same flat image that already has every channel the
+/// run adds (denoised_channels), the run writes into it in place: no copy
+/// of the frame.
+///
+/// The channels denoise() would append to an image of `spec` with `params`
+/// ("<layer>_denoised.R", ...), in the order it appends them: empty when it
+/// appends none, or when the run would fail (it reports that itself). A
+/// reader that allocates them with the image lets the run work in place.
+std::vector<std::string> denoised_channels(const OIIO::ImageSpec& spec,
+                                           const DenoiseParams& params);
+
 /// Convenience wrapper; check the result's has_error().
 OIIO::ImageBuf denoise(const OIIO::ImageBuf& src, const DenoiseParams& params,
                        OIIO::ROI roi = {}, int nthreads = 0);

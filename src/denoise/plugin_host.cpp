@@ -418,6 +418,23 @@ std::vector<float> repaired_input(const gkd_layer_desc& layer, const float* pixe
     return copy;
 }
 
+/// Whether repaired_input would change `pixels`: a non-finite value, or a
+/// gradient that normalising changes (the same arithmetic, so a unit vector
+/// that rounding would move counts as changed).
+bool needs_repair(const gkd_layer_desc& layer, const float* pixels, size_t n)
+{
+    const size_t values = n * size_t(layer.channels);
+    if (!std::all_of(pixels, pixels + values, [](float v) { return std::isfinite(v); }))
+        return true;
+    if (std::string(layer.name) != "gradient") return false;
+    for (size_t i = 0; i < values; i += 3) {
+        float v[3] = {pixels[i], pixels[i + 1], pixels[i + 2]};
+        normalise_directions(v, 1);
+        if (std::memcmp(v, pixels + i, sizeof v) != 0) return true;
+    }
+    return false;
+}
+
 /// The C progress callback's context: the host's CancelCheck.
 int call_cancel_check(void* context, double fraction)
 {
@@ -450,12 +467,15 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
             error = "filter '" + name_ + "' needs a " + l.name + " layer";
             return false;
         }
-        float* copy = nullptr;
-        if (pixels) {
+        // Passed as they are where the promise already holds (inputs are
+        // read-only to plugins): a copy per layer costs a frame's worth of
+        // memory for the volume filter's dozen inputs.
+        float* input = const_cast<float*>(pixels);
+        if (pixels && needs_repair(l, pixels, size_t(width) * height)) {
             repaired.push_back(repaired_input(l, pixels, width, height));
-            copy = repaired.back().data();
+            input = repaired.back().data();
         }
-        inputs.push_back({sizeof(gkd_layer), l.name, l.channels, copy});
+        inputs.push_back({sizeof(gkd_layer), l.name, l.channels, input});
     }
     for (const gkd_layer_desc& l : outputs_) {
         auto it = layers.outputs.find(l.name);

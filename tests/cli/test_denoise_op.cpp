@@ -170,6 +170,41 @@ TEST_CASE(
     CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
 }
 
+TEST_CASE("a file denoised in place, read with room for the new layers, is the same file",
+          "[pipeline]")
+{
+    // Read right before --denoise (options between), a float file gets its
+    // pixels with room for the denoised layers and is filtered in place;
+    // after --ch it is copied as before. Both outputs must be the same.
+    const std::string in = test::scratch("in_place.exr");
+    REQUIRE(test::gkrender("--scene cloud --res 40x32 --spp 4 -o " + in).status == 0);
+    const ImageBuf header(in);
+    const std::string all = Strutil::join(header.spec().channelnames, ",");
+    for (const std::string& filter : {"gradient", "volume"}) {
+        INFO(filter);
+        const std::string modifiers = " --denoise:filter=" + filter + ":radius=2 -o ";
+        const std::string in_place  = test::scratch("in_place_" + filter + ".exr"),
+                          copied    = test::scratch("copied_" + filter + ".exr");
+        test::RunResult a =
+            test::gkdenoise(in + " --threads 2 -v" + modifiers + in_place);
+        INFO(a.output);
+        REQUIRE(a.status == 0);
+        const size_t added = filter == "volume" ? 6 : 3; // direct and indirect, or one
+        CHECK_THAT(a.output, Catch::Contains(std::to_string(header.nchannels() + added) +
+                                             " channels)"));
+        test::RunResult b =
+            test::gkdenoise("-q " + in + " --ch " + all + modifiers + copied);
+        INFO(b.output);
+        REQUIRE(b.status == 0);
+        const ImageBuf x(in_place), y(copied);
+        REQUIRE(x.spec().channelnames == y.spec().channelnames);
+        CHECK(x.spec().channelnames.size() > header.spec().channelnames.size());
+        const std::vector<float> xv = all_values(x), yv = all_values(y);
+        REQUIRE(xv.size() == yv.size());
+        CHECK(std::memcmp(xv.data(), yv.data(), xv.size() * sizeof(float)) == 0);
+    }
+}
+
 TEST_CASE("beauty is direct plus the filtered indirect and alpha is untouched",
           "[pipeline]")
 {
