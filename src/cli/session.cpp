@@ -94,7 +94,7 @@ bool read_with_spare_channels(ImageBuf& buf, const std::string& filename,
                               const std::vector<std::string>& spare, int nthreads,
                               std::string& error)
 {
-    ImageSpec spec          = buf.spec();
+    ImageSpec spec          = buf.nativespec(); // the file's header: all float here
     const int file_channels = spec.nchannels;
     for (const std::string& name : spare)
         spec.channelnames.push_back(name);

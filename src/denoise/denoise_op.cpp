@@ -423,12 +423,6 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
     return true;
 }
 
-/// Columns [x_begin, x_end) of rows [y_begin, y_end).
-struct PixelBox {
-    int x_begin = 0, y_begin = 0, x_end = 0, y_end = 0;
-    bool empty() const { return x_end <= x_begin || y_end <= y_begin; }
-};
-
 /// The bounding box of the pixels whose mask value `selected` accepts.
 template <class Selected>
 PixelBox mask_bounds(const std::vector<float>& mask, int width, int height,
@@ -461,10 +455,7 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
 {
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
-    layers.region_x_begin = region.x_begin;
-    layers.region_y_begin = region.y_begin;
-    layers.region_x_end   = region.x_end;
-    layers.region_y_end   = region.y_end;
+    layers.region = region;
     std::vector<float> lab;
     if (plugin.reads("indirect_lab")) {
         lab = inputs.at("indirect");

@@ -504,10 +504,10 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
     job.progress_context = cancel ? const_cast<CancelCheck*>(&cancel) : nullptr;
     job.error            = message;
     job.error_size       = sizeof(message) - 1;
-    job.region_x_begin   = std::clamp(layers.region_x_begin, 0, width - 1);
-    job.region_y_begin   = std::clamp(layers.region_y_begin, 0, height - 1);
-    job.region_x_end     = std::clamp(layers.region_x_end, job.region_x_begin + 1, width);
-    job.region_y_end = std::clamp(layers.region_y_end, job.region_y_begin + 1, height);
+    job.region_x_begin   = std::clamp(layers.region.x_begin, 0, width - 1);
+    job.region_y_begin   = std::clamp(layers.region.y_begin, 0, height - 1);
+    job.region_x_end     = std::clamp(layers.region.x_end, job.region_x_begin + 1, width);
+    job.region_y_end = std::clamp(layers.region.y_end, job.region_y_begin + 1, height);
     int status       = GKD_RUN_FAILED;
     {
         CrashAttribution culprit("filter plugin '" + name_ + "' (" + path_ + "), in run");

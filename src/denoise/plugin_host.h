@@ -18,14 +18,19 @@ using ParamStrings = std::map<std::string, std::string>;
 
 /// Layer images handed to a plugin, by the names of filter_plugin.h. Inputs
 /// are interleaved floats the host owns; outputs are written by the plugin.
+/// Columns [x_begin, x_end) of rows [y_begin, y_end).
+struct PixelBox {
+    int x_begin = 0, y_begin = 0, x_end = 0, y_end = 0;
+    bool empty() const { return x_end <= x_begin || y_end <= y_begin; }
+};
+
 struct LayerImages {
     std::map<std::string, const float*> inputs;
     std::map<std::string, float*> outputs;
     /// The pixels whose output the caller uses, clipped to the image: a
     /// plugin may leave the rest of its outputs as given.
-    int region_x_begin = 0, region_y_begin = 0;
-    int region_x_end = std::numeric_limits<int>::max(),
-        region_y_end = std::numeric_limits<int>::max();
+    PixelBox region{0, 0, std::numeric_limits<int>::max(),
+                    std::numeric_limits<int>::max()};
 };
 
 /// Called with the fraction done; returning true asks the plugin to stop.

@@ -124,8 +124,7 @@ inline std::vector<float> run_filter(const std::string& name, const LabImage& im
 /// plugin computed beyond the region.
 inline std::vector<float> run_filter_in_region(const std::string& name,
                                                const LabImage& img,
-                                               const LayerImages& region,
-                                               int nthreads = 2)
+                                               const PixelBox& region, int nthreads = 2)
 {
     std::string error;
     const FilterPlugin* plugin = built_plugins().find(name, error);
@@ -134,7 +133,8 @@ inline std::vector<float> run_filter_in_region(const std::string& name,
     std::vector<double> params;
     REQUIRE(plugin->resolve_params({}, params, error));
     std::vector<float> out(img.lab.size(), 0.0f);
-    LayerImages layers             = region;
+    LayerImages layers;
+    layers.region                  = region;
     layers.inputs["indirect_lab"]  = img.lab.data();
     layers.inputs["gradient"]      = img.gradient.data();
     layers.outputs["indirect_lab"] = out.data();

@@ -434,21 +434,14 @@ TEST_CASE(
     // radius are several bands of each parity for the symmetric filters.
     const LabImage img = noisy_image(43, 57, 11);
     const auto whole   = run_filter(name, img, {});
-    struct Box {
-        int x_begin, y_begin, x_end, y_end;
-    };
-    for (const Box& b : {Box{0, 0, 43, 57}, Box{5, 9, 31, 40}, Box{0, 0, 7, 3},
-                         Box{30, 50, 43, 57}, Box{21, 28, 22, 29}, Box{17, 0, 19, 57},
-                         Box{0, 22, 43, 23}, Box{40, 13, 43, 30}}) {
+    for (const PixelBox& b :
+         {PixelBox{0, 0, 43, 57}, PixelBox{5, 9, 31, 40}, PixelBox{0, 0, 7, 3},
+          PixelBox{30, 50, 43, 57}, PixelBox{21, 28, 22, 29}, PixelBox{17, 0, 19, 57},
+          PixelBox{0, 22, 43, 23}, PixelBox{40, 13, 43, 30}}) {
         INFO(name << " region x " << b.x_begin << ".." << b.x_end << ", y " << b.y_begin
                   << ".." << b.y_end);
-        LayerImages region;
-        region.region_x_begin = b.x_begin;
-        region.region_y_begin = b.y_begin;
-        region.region_x_end   = b.x_end;
-        region.region_y_end   = b.y_end;
-        const auto part       = run_filter_in_region(name, img, region);
-        size_t differing      = 0;
+        const auto part  = run_filter_in_region(name, img, b);
+        size_t differing = 0;
         for (int y = b.y_begin; y < b.y_end; ++y)
             for (int x = b.x_begin; x < b.x_end; ++x) {
                 const size_t i = 3 * (size_t(y) * img.width + x);
