@@ -1,8 +1,10 @@
 #include "crash_report.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 
@@ -15,12 +17,13 @@ namespace gk {
 namespace {
 
 // What runs now, for the handler, which may only read plain memory and call
-// async-signal-safe functions (write, unlink, sigaction).
+// async-signal-safe functions (write, unlink, sigaction, raise).
 char g_culprit[1024];
 std::atomic<bool> g_attributed{false};
 
 constexpr int kFatalSignals[] = {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT};
-struct sigaction g_previous[sizeof(kFatalSignals) / sizeof(kFatalSignals[0])];
+constexpr size_t kNumSignals  = sizeof(kFatalSignals) / sizeof(kFatalSignals[0]);
+struct sigaction g_previous[kNumSignals];
 
 const char* signal_name(int signal_number)
 {
@@ -43,38 +46,56 @@ void write_text(const char* text)
     (void)!::write(STDERR_FILENO, text, std::strlen(text));
 }
 
-extern "C" void report_crash(int signal_number)
+extern "C" void report_crash(int signal_number, siginfo_t* info, void*)
 {
-    if (g_attributed.load(std::memory_order_acquire)) {
+    if (g_attributed.load(std::memory_order_seq_cst)) {
         write_text(program_invocation_short_name); // glibc's, set before main
         write_text(": error: crashed in ");
         write_text(g_culprit);
         write_text(" (");
         write_text(signal_name(signal_number));
-        write_text("); no output was written. The fault is in that code: report it to "
-                   "its author, or run without it.\n");
+        write_text("); the output being made was not written. The fault is in that "
+                   "code: report it to its author, or run without it.\n");
     }
     remove_temporaries_in_signal_handler();
-    // The previous action (the default, or a sanitizer's report) handles the
-    // signal again: a fault re-executes the faulting instruction on return,
-    // and abort() raises once more.
-    for (size_t i = 0; i < sizeof(kFatalSignals) / sizeof(kFatalSignals[0]); ++i)
+    // The previous action (the default, or a sanitizer's report) takes the
+    // signal again: a fault re-executes its instruction on return; a signal
+    // that was sent (kill, raise, abort) is raised once more, and arrives
+    // when this handler returns.
+    for (size_t i = 0; i < kNumSignals; ++i)
         if (kFatalSignals[i] == signal_number)
             ::sigaction(signal_number, &g_previous[i], nullptr);
-    if (signal_number != SIGSEGV && signal_number != SIGBUS && signal_number != SIGFPE &&
-        signal_number != SIGILL)
-        ::raise(signal_number);
+    const bool sent = info == nullptr || info->si_code <= 0 || signal_number == SIGABRT;
+    if (sent) ::raise(signal_number);
+}
+
+/// An alternate stack for this thread if it has none (a sanitizer may have
+/// made one), so that a stack overflow still reaches the handler.
+void ensure_alternate_stack()
+{
+    stack_t current{};
+    if (::sigaltstack(nullptr, &current) != 0 || !(current.ss_flags & SS_DISABLE)) return;
+    static const size_t size = std::max<size_t>(SIGSTKSZ, 64 * 1024);
+    static void* memory      = std::malloc(size); // for the life of the process
+    stack_t alternate{};
+    alternate.ss_sp   = memory;
+    alternate.ss_size = size;
+    if (memory) ::sigaltstack(&alternate, nullptr);
 }
 
 void install_crash_handlers()
 {
     static std::once_flag once;
     std::call_once(once, [] {
-        for (size_t i = 0; i < sizeof(kFatalSignals) / sizeof(kFatalSignals[0]); ++i) {
+        ensure_alternate_stack();
+        for (size_t i = 0; i < kNumSignals; ++i) {
             struct sigaction action {};
-            action.sa_handler = report_crash;
-            action.sa_flags   = 0;
+            action.sa_sigaction = report_crash;
+            action.sa_flags     = SA_SIGINFO | SA_ONSTACK;
+            // SIGINT and the like wait: the process is to die of the fault.
             sigemptyset(&action.sa_mask);
+            for (int deferred : {SIGINT, SIGTERM, SIGHUP})
+                sigaddset(&action.sa_mask, deferred);
             ::sigaction(kFatalSignals[i], &action, &g_previous[i]);
         }
     });
@@ -83,10 +104,12 @@ void install_crash_handlers()
 void set_culprit(const std::string& culprit)
 {
     const size_t n = std::min(culprit.size(), sizeof(g_culprit) - 1);
-    g_attributed.store(false, std::memory_order_release);
+    g_attributed.store(false, std::memory_order_seq_cst);
+    std::atomic_signal_fence(std::memory_order_seq_cst); // the copy stays after
     std::memcpy(g_culprit, culprit.data(), n);
     g_culprit[n] = '\0';
-    g_attributed.store(!culprit.empty(), std::memory_order_release);
+    std::atomic_signal_fence(std::memory_order_seq_cst); // and before
+    g_attributed.store(!culprit.empty(), std::memory_order_seq_cst);
 }
 
 } // namespace
@@ -94,7 +117,7 @@ void set_culprit(const std::string& culprit)
 CrashAttribution::CrashAttribution(const std::string& culprit)
 {
     install_crash_handlers();
-    if (g_attributed.load(std::memory_order_acquire)) previous_ = g_culprit;
+    if (g_attributed.load(std::memory_order_seq_cst)) previous_ = g_culprit;
     set_culprit(culprit);
 }
 

@@ -2,7 +2,8 @@
 // filter plugin's descriptor and run) holds a CrashAttribution; a fatal
 // signal meanwhile prints which code crashed and where, removes the
 // temporaries of writes in progress, and lets the process die of the signal
-// as it would have (status 128 + N, a core dump where enabled).
+// as it would have (status 128 + N, a core dump where enabled). One thread
+// at a time: the culprit is one per process, as the plugin calls are.
 #pragma once
 
 #include <string>

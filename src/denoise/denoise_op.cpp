@@ -714,7 +714,7 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
               const DenoiseParams& params, int nthreads, std::string& error)
 {
     std::vector<std::string> filtered_lights;
-    for (const std::string& light : {"direct", "indirect"})
+    for (const char* light : {"direct", "indirect"})
         if (filtered.count(light)) filtered_lights.push_back(light);
     const std::vector<std::string> file_layers =
         denoised_file_layers(filtered_lights, params);
@@ -723,7 +723,11 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
         return false;
     for (size_t k = 0; k < filtered_lights.size(); ++k) {
         const std::string& light = filtered_lights[k];
-        if (roi != in.roi()) // outside the ROI the "denoised" layer is the input
+        // Outside the ROI the "denoised" layer is the input. (Pixels only:
+        // `in` may have just gained the denoised channels.)
+        const ROI whole = in.roi();
+        if (roi.xbegin != whole.xbegin || roi.xend != whole.xend ||
+            roi.ybegin != whole.ybegin || roi.yend != whole.yend)
             write_channels(out, in.roi(), denoised[k],
                            read_channels(in, in.roi(), channels.layers.at(light)).data());
         write_channels(out, roi, denoised[k], filtered.at(light).data());

@@ -174,11 +174,13 @@ std::string check_param_desc(const gkd_param_desc& p)
         return "parameter '" + name + "' has an empty range " + range_text(p);
     // An int's value is converted to int, and the host sizes windows and
     // margins from the radius.
-    const double int_limit = name == "radius" ? kMaxRadius : double(INT_MAX);
-    if (p.type == GKD_PARAM_INT && (p.min_value < -int_limit || p.max_value > int_limit))
+    const bool radius    = name == "radius";
+    const double lowest  = radius ? 0.0 : double(INT_MIN);
+    const double highest = radius ? kMaxRadius : double(INT_MAX);
+    if (p.type == GKD_PARAM_INT && (p.min_value < lowest || p.max_value > highest))
         return "int parameter '" + name + "' has the range " + range_text(p) +
-               ", beyond what the host takes (" + format_number(-int_limit) + " to " +
-               format_number(int_limit) + ")";
+               ", beyond what the host takes (" + format_number(lowest) + " to " +
+               format_number(highest) + ")";
     if (name == "radius" && p.type != GKD_PARAM_INT)
         return "parameter 'radius' must be an int: the host sizes windows from it";
     if (!in_range(p, p.default_value))
@@ -691,6 +693,10 @@ const FilterPlugin* PluginRegistry::find(const std::string& name,
         return nullptr;
     }
     const std::string& path = file->second;
+    // Its static constructors run in dlopen, and its descriptor and tables
+    // are its memory: a wrong count can fault while we read them.
+    CrashAttribution culprit("filter plugin '" + path +
+                             "', loading it or reading its descriptor");
     // RTLD_NOW: an unresolved symbol fails here, not in the middle of a run.
     // RTLD_LOCAL: two builds of the same inline code must not interpose.
     void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -700,9 +706,6 @@ const FilterPlugin* PluginRegistry::find(const std::string& name,
             "cannot load filter plugin '" + path + "': " + (why ? why : "unknown error");
         return nullptr;
     }
-    // The descriptor and its tables are the plugin's memory: a wrong count
-    // can fault while we read them.
-    CrashAttribution culprit("filter plugin '" + path + "', reading its descriptor");
     auto entry =
         reinterpret_cast<gkd_filter_entry_fn>(dlsym(handle, GKD_FILTER_ENTRY_NAME));
     const gkd_filter_plugin* desc = entry ? entry() : nullptr;
