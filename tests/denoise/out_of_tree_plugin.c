@@ -35,7 +35,9 @@ static int run(const gkd_filter_job* job)
     float* out       = job->outputs[0].pixels;
     long i;
 #ifdef TEST_PLUGIN_CRASH
-    if (n > 0) *(volatile float*)0 = lab[0]; /* a bug: a write through NULL */
+    /* A bug: a write into the unmapped first page. Not through NULL, which
+     * UBSan would report and stop at before the fault happens. */
+    if (n > 0) *(volatile float*)(size_t)64 = lab[0];
 #endif
     for (i = 0; i < n; ++i) {
         out[i] = (float)job->params[0] * lab[i];
