@@ -52,4 +52,12 @@ void ProgressBar::finish()
     std::fputc('\n', stderr);
 }
 
+void ProgressBar::stop()
+{
+    if (!enabled_ || finished_) return;
+    finished_ = true;
+    draw(done_.load());
+    std::fputc('\n', stderr);
+}
+
 } // namespace gk

@@ -18,6 +18,8 @@ public:
     /// Thread-safe; redraws at most ten times a second.
     void advance(long long work_done = 1);
     void finish();
+    /// Ends the bar where the work stopped short of its total.
+    void stop();
 
 private:
     void draw(long long done);

@@ -19,6 +19,8 @@ void add_metadata(ImageSpec& spec, const OutputMetadata& meta)
     spec.attribute("gkrender:version", GK_VERSION_STRING);
     spec.attribute("gkrender:scene", meta.scene);
     spec.attribute("gkrender:spp", meta.spp);
+    if (meta.spp_requested > meta.spp)
+        spec.attribute("gkrender:spp_requested", meta.spp_requested);
     spec.attribute("gkrender:seed", std::to_string(meta.seed));
     spec.attribute("gkrender:render_time", float(meta.render_seconds));
     spec.attribute("gkrender:background", meta.transparent ? "transparent" : "visible");

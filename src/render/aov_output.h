@@ -16,6 +16,7 @@ struct OutputMetadata {
     double render_seconds = 0;
     bool transparent      = false;
     int frame             = -1; // of a shot; -1 for a still
+    int spp_requested     = 0;  // more than spp where the render was stopped early
 };
 
 struct FlatOutputOptions {

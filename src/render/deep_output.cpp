@@ -74,6 +74,8 @@ Imf::Header deep_header(const Film& film, const OutputMetadata& meta,
     header.insert("gkrender:version", Imf::StringAttribute(GK_VERSION_STRING));
     header.insert("gkrender:scene", Imf::StringAttribute(meta.scene));
     header.insert("gkrender:spp", Imf::IntAttribute(meta.spp));
+    if (meta.spp_requested > meta.spp)
+        header.insert("gkrender:spp_requested", Imf::IntAttribute(meta.spp_requested));
     header.insert("gkrender:seed", Imf::StringAttribute(std::to_string(meta.seed)));
     header.insert("gkrender:render_time",
                   Imf::FloatAttribute(float(meta.render_seconds)));

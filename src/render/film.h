@@ -23,6 +23,9 @@ public:
     Film(int w, int h, bool keep_deep);
 
     int width, height;
+    /// Samples per pixel in the sampled layers: fewer than the scene asks
+    /// for where the render was stopped (RenderOptions::stop).
+    int samples_per_pixel = 0;
     std::vector<std::vector<DeepSample>> deep; // empty unless keep_deep
 
     size_t index(int x, int y) const { return size_t(y) * width + x; }

@@ -1,5 +1,7 @@
 #include "renderer.h"
 
+#include <chrono>
+
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -196,29 +198,33 @@ void store_pixel(const PixelAccumulator& acc, int spp, bool transparent, size_t 
                     float(acc.motion_sum[n][c] / acc.motion_count[n]);
 }
 
+/// Adds samples [first, end) of every pixel of `tile` to its accumulator.
+/// Each pixel adds its samples in order, and each (pixel, sample) has its own
+/// random stream, so the sums do not depend on how the samples are split
+/// into passes.
 template <typename MediumT>
-void render_tile(const Scene& scene, const MediumT& medium,
-                 const tbb::blocked_range2d<int>& tile, const RenderOptions& options,
-                 const DepthRange& range, Film& film)
+void trace_tile(const Scene& scene, const MediumT& medium,
+                const tbb::blocked_range2d<int>& tile, int first, int end,
+                const RenderOptions& options, const DepthRange& range, const Film& film,
+                std::vector<PixelAccumulator>& accumulators)
 {
     PathSettings settings;
     settings.max_depth          = scene.render.max_depth;
     settings.background_visible = !scene.render.transparent;
     VolPath<MediumT> integrator(medium, scene.lights, settings);
     auto sampler   = medium.sampler();
-    const int spp  = scene.render.spp;
     const int bins = options.deep ? options.deep_bins : 0;
     for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
         for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-            size_t pixel = film.index(x, y);
-            PixelAccumulator acc(bins);
-            for (int s = 0; s < spp; ++s) {
-                Rng rng        = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
+            const size_t pixel    = film.index(x, y);
+            PixelAccumulator& acc = accumulators[pixel];
+            for (int s = first; s < end; ++s) {
+                Rng rng = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
                 // y's jitter first: the order GCC gave the arguments of the
                 // call this replaced, so that earlier renders stay reproducible.
                 const float sy = y + rng.uniform();
                 const float sx = x + rng.uniform();
-                Ray ray = scene.camera.generate_ray(sx, sy);
+                Ray ray        = scene.camera.generate_ray(sx, sy);
                 CameraSampleResult r;
                 if (options.noise_free_only)
                     integrator.probe_surface(ray, sampler, r);
@@ -232,40 +238,89 @@ void render_tile(const Scene& scene, const MediumT& medium,
                 }
                 acc.add(r, s, bin);
             }
-            store_pixel(acc, spp, scene.render.transparent, pixel, film);
-            if (bins > 0)
-                film.deep[pixel] =
-                    make_deep_samples(acc, spp, range, !scene.render.transparent);
         }
+}
+
+/// Samples per pixel of the next pass: about a second of work at the rate
+/// the last pass showed, at most twice its count. The first pass has one
+/// sample, so that a render stopped early still has an image, and a stop
+/// request waits for at most about a second of work.
+int next_pass_samples(int last, double last_seconds, int remaining)
+{
+    constexpr double kPassSeconds = 1.0;
+    if (last == 0) return std::min(1, remaining);
+    const double per_sample = last_seconds / last;
+    const double wanted     = per_sample > 0 ? kPassSeconds / per_sample : 2.0 * last;
+    return std::clamp(int(std::min(wanted, 2.0 * last)), 1, remaining);
+}
+
+/// Traces the film's samples in passes over the whole image, so that a stop
+/// request (RenderOptions::stop) ends the render between two passes with
+/// every pixel at the same count; stores that count in the film.
+template <typename MediumT>
+void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions& options,
+                  Film& film)
+{
+    const int w = film.width, h = film.height, spp = scene.render.spp;
+    const DepthRange range =
+        depth_range(medium.bounds(), scene.camera.generate_ray(0, 0).origin);
+    std::vector<PixelAccumulator> accumulators(
+        film.pixels(), PixelAccumulator(options.deep ? options.deep_bins : 0));
+    ProgressBar progress("gkrender", (long long)w * h * spp, options.progress);
+    // Tiles of 16x16 go to TBB's work-stealing scheduler: the cost of a tile
+    // varies by orders of magnitude between empty sky and thick cloud, which
+    // static row splits balance badly.
+    tbb::task_arena arena(options.threads > 0 ? options.threads
+                                              : tbb::task_arena::automatic);
+    int done = 0, last = 0;
+    double last_seconds = 0;
+    auto stop_requested = [&] { return options.stop && options.stop->load(); };
+    while (done < spp && !(done > 0 && stop_requested())) {
+        const int count  = next_pass_samples(last, last_seconds, spp - done);
+        const auto start = std::chrono::steady_clock::now();
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range2d<int>(0, h, 16, 0, w, 16),
+                              [&](const tbb::blocked_range2d<int>& tile) {
+                                  trace_tile(scene, medium, tile, done, done + count,
+                                             options, range, film, accumulators);
+                                  progress.advance((long long)tile.rows().size() *
+                                                   tile.cols().size() * count);
+                              });
+        });
+        last_seconds =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                .count();
+        last = count;
+        done += count;
+    }
+    if (done < spp)
+        progress.stop();
+    else
+        progress.finish();
+    film.samples_per_pixel = done;
+    arena.execute([&] {
+        tbb::parallel_for(size_t(0), film.pixels(), [&](size_t pixel) {
+            store_pixel(accumulators[pixel], done, scene.render.transparent, pixel, film);
+            if (options.deep)
+                film.deep[pixel] = make_deep_samples(accumulators[pixel], done, range,
+                                                     !scene.render.transparent);
+        });
+    });
 }
 
 } // namespace
 
+size_t sample_sums_bytes_per_pixel(int deep_bins)
+{
+    return sizeof(PixelAccumulator) +
+           size_t(std::max(0, deep_bins)) * sizeof(PixelAccumulator::Bin);
+}
+
 Film render(const Scene& scene, const RenderOptions& options)
 {
-    const int w = scene.camera.width(), h = scene.camera.height();
-    Film film(w, h, options.deep);
-    std::visit(
-        [&](const auto& medium) {
-            DepthRange range =
-                depth_range(medium.bounds(), scene.camera.generate_ray(0, 0).origin);
-            ProgressBar progress("gkrender", (long long)w * h, options.progress);
-            // Tiles of 16x16 go to TBB's work-stealing scheduler: the cost of a
-            // tile varies by orders of magnitude between empty sky and thick
-            // cloud, which static row splits balance badly.
-            tbb::task_arena arena(options.threads > 0 ? options.threads
-                                                      : tbb::task_arena::automatic);
-            arena.execute([&] {
-                tbb::parallel_for(
-                    tbb::blocked_range2d<int>(0, h, 16, 0, w, 16),
-                    [&](const tbb::blocked_range2d<int>& tile) {
-                        render_tile(scene, medium, tile, options, range, film);
-                        progress.advance(tile.rows().size() * tile.cols().size());
-                    });
-            });
-            progress.finish();
-        },
-        scene.medium);
+    Film film(scene.camera.width(), scene.camera.height(), options.deep);
+    std::visit([&](const auto& medium) { trace_passes(scene, medium, options, film); },
+               scene.medium);
     if (options.guides) {
         GuideSettings guides;
         guides.threads = options.threads;

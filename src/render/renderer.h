@@ -1,7 +1,9 @@
-// Renders a Scene into a Film: pixels in parallel tiles, samples in order.
+// Renders a Scene into a Film: passes of samples over the whole image, pixels
+// in parallel tiles, each pixel's samples in order.
 #pragma once
 
-#include <functional>
+#include <atomic>
+#include <cstddef>
 
 #include "film.h"
 #include "scene.h"
@@ -17,11 +19,19 @@ struct RenderOptions {
     /// Only the noise-free layers (mask, gradient, depth and the guides): no
     /// light is traced. For borrowing guides for another renderer's image.
     bool noise_free_only = false;
+    /// Polled between passes: once set, the render stops after the pass in
+    /// progress and the film holds the samples traced so far
+    /// (Film::samples_per_pixel, at least one pass).
+    const std::atomic<bool>* stop = nullptr;
 };
 
-/// Renders `scene`. The result depends only on the scene and its seed, not on
-/// the number of threads: every (pixel, sample) has its own random stream and
-/// each pixel accumulates its samples in order.
+/// Memory the render holds per pixel besides the film: the sums of its
+/// samples, kept between passes so that the render can stop after any pass.
+size_t sample_sums_bytes_per_pixel(int deep_bins);
+
+/// Renders `scene`, its samples in passes over the whole image. The result depends only
+/// on the scene and its seed, not on the number of threads: every (pixel, sample) has its
+/// own random stream and each pixel accumulates its samples in order.
 Film render(const Scene& scene, const RenderOptions& options);
 
 } // namespace gk

@@ -20,6 +20,7 @@
 #include "common/exr_compression.h"
 #include "common/frames.h"
 #include "common/image_check.h"
+#include "common/interrupt.h"
 #include "common/spelling.h"
 #include "gk/version.h"
 #include "render/aov_output.h"
@@ -32,6 +33,8 @@ namespace Strutil = OIIO::Strutil;
 
 namespace {
 
+constexpr int kInterrupted = 130; // the shell's status for SIGINT
+
 const char* kIntro =
     "gkrender " GK_VERSION_STRING
     " -- unbiased volumetric path tracer for OpenVDB media\n\n"
@@ -41,7 +44,10 @@ const char* kIntro =
     "environment) and writes one\nmulti-layer EXR with the AOVs the "
     "denoiser reads (listed at the end of\nthis text; see docs/aovs.md). "
     "Scenes may be shots: keyed cameras, media\nand lights, and VDB "
-    "sequences (docs/scene-format.md, \"Animation\").";
+    "sequences (docs/scene-format.md, \"Animation\").\n\n"
+    "Samples are traced in passes over the whole image. Ctrl-C stops after\n"
+    "the pass in progress and writes what was rendered, with its true spp in\n"
+    "gkrender:spp (exit 130); a second Ctrl-C quits at once, writing nothing.";
 
 const char* kUsage = "gkrender [--scene cloud|smoke|cloud-anim|FILE.json] -o OUT.exr "
                      "[options]";
@@ -371,22 +377,27 @@ void check_outputs(const std::vector<int>& frames, const Options& shot)
 
 /// Refuses a render that cannot fit in memory, with the figure, before
 /// minutes of work end in std::bad_alloc: the film holds every layer, the
-/// writer a copy of it, and deep output about a sample per bin.
+/// writer a copy of it, the render the sums of each pixel's samples, and deep
+/// output about a sample per bin.
 void check_memory(const SceneDesc& desc, const Options& o)
 {
     size_t channels = 0;
     for (const AovLayer& layer : aov_layers())
         channels += layer.channels.size();
     const double pixels = double(desc.camera.width) * desc.camera.height;
-    double bytes        = pixels * double(channels) * sizeof(float) * 2;
-    if (!o.deep_output.empty()) bytes += pixels * o.deep_bins * 48.0 * 2;
+    const int bins      = o.deep_output.empty() ? 0 : o.deep_bins;
+    double bytes        = pixels * double(channels) * sizeof(float) * 2 +
+                   pixels * double(sample_sums_bytes_per_pixel(bins));
+    if (bins > 0) bytes += pixels * bins * 48.0 * 2;
     const double physical =
         double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
     if (physical > 0 && bytes > physical)
         fail(Strutil::fmt::format(
             "a {}x{} render needs about {:.1f} GB ({} float channels per pixel, held "
-            "twice while writing{}), and this machine has {:.1f} GB: lower --res",
+            "twice while writing, and {} bytes of sample sums{}), and this machine has "
+            "{:.1f} GB: lower --res",
             desc.camera.width, desc.camera.height, bytes / 1e9, channels,
+            sample_sums_bytes_per_pixel(bins),
             o.deep_output.empty() ? "" : ", plus the deep samples", physical / 1e9));
 }
 
@@ -468,8 +479,21 @@ void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
     }
 }
 
+/// Renders `scene`; a first Ctrl-C ends it after the pass in progress, a
+/// second ends the program.
+Film render_until_interrupted(const Scene& scene, RenderOptions options)
+{
+    InterruptRequest interrupt(
+        "\ngkrender: interrupted: finishing the pass in progress, then writing what was "
+        "rendered (Ctrl-C again to quit at once, writing nothing)\n");
+    options.stop = &interrupt.flag();
+    return render(scene, options);
+}
+
 /// Renders and writes one still or one frame of a shot (frame < 0: a still).
-void render_frame(const Options& o, const SceneDesc& desc, int frame)
+/// False where the render was interrupted: what was rendered is written, with
+/// its true spp, and no further frame should be.
+bool render_frame(const Options& o, const SceneDesc& desc, int frame)
 {
     const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
     RenderOptions ro;
@@ -480,22 +504,32 @@ void render_frame(const Options& o, const SceneDesc& desc, int frame)
     ro.guides          = o.guides;
     ro.noise_free_only = o.guides_only;
     auto start         = std::chrono::steady_clock::now();
-    Film film          = render(scene, ro);
+    Film film          = render_until_interrupted(scene, ro);
     double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-    OutputMetadata meta{desc.name, scene.render.spp,         scene.render.seed,
-                        secs,      scene.render.transparent, frame};
+    const int spp = film.samples_per_pixel;
+    OutputMetadata meta{
+        desc.name,       spp, scene.render.seed, secs, scene.render.transparent, frame,
+        scene.render.spp};
     std::string error;
     if (!write_outputs(o, film, meta, error))
         fail(error.empty() ? "writing the outputs failed" : error);
+    const std::string what =
+        desc.name + (frame < 0 ? "" : Strutil::fmt::format(" frame {}", frame));
+    if (spp < scene.render.spp) {
+        std::fprintf(stderr,
+                     "gkrender: %s was interrupted after %d of %d samples per pixel; "
+                     "wrote what was rendered to %s (gkrender:spp %d)\n",
+                     what.c_str(), spp, scene.render.spp, o.output.c_str(), spp);
+        return false;
+    }
     if (!o.quiet)
-        std::fprintf(
-            stderr, "gkrender: %s%s %dx%d, %d spp in %.2fs (%.0f camera paths/s) -> %s\n",
-            desc.name.c_str(),
-            frame < 0 ? "" : Strutil::fmt::format(" frame {}", frame).c_str(), film.width,
-            film.height, scene.render.spp, secs,
-            double(film.width) * film.height * scene.render.spp / secs, o.output.c_str());
+        std::fprintf(stderr,
+                     "gkrender: %s %dx%d, %d spp in %.2fs (%.0f camera paths/s) -> %s\n",
+                     what.c_str(), film.width, film.height, spp, secs,
+                     double(film.width) * film.height * spp / secs, o.output.c_str());
+    return true;
 }
 
 } // namespace
@@ -520,13 +554,19 @@ int main(int argc, char** argv)
         check_sequence_files(desc, frames);
         if (frames.empty()) {
             if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
-            if (!o.output.empty()) render_frame(o, desc, -1);
+            if (!o.output.empty() && !render_frame(o, desc, -1)) return kInterrupted;
             return 0;
         }
         for (int frame : frames) {
             const Options f = frame_options(o, frame);
             if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
-            if (!f.output.empty()) render_frame(f, desc, frame);
+            if (!f.output.empty() && !render_frame(f, desc, frame)) {
+                if (frame != frames.back())
+                    std::fprintf(stderr,
+                                 "gkrender: the frames after %d were not rendered\n",
+                                 frame);
+                return kInterrupted;
+            }
         }
     } catch (const SceneError& e) {
         fail(e.what());

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # Faults, through the real programs: a full disk (ulimit -f makes writes past
 # the limit fail, as ENOSPC does) for each format we write, SIGTERM, SIGINT
-# and SIGKILL during a write, two processes writing one shot's folder, and
-# gkrender's outputs landing all or none. Each must end
-# with a clear error, a non-zero status, the old file intact and no
-# temporary left behind.
+# and SIGKILL during a write, SIGINT during a render (once, and twice), two
+# processes writing one shot's folder, and gkrender's outputs landing all or
+# none. Each must end with a clear error, a non-zero status, the old file
+# intact and no temporary left behind.
 set -u
 gkrender=$1 gkdenoise=$2
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
@@ -51,6 +51,42 @@ for signal in TERM INT; do
         wait $pid; fail "SIG$signal: the write ended before a temporary was seen"
     fi
 done
+
+# --- SIGINT during a render: what was rendered is written, with its true spp
+# Stopped after a second, a render of 2^20 spp writes the passes it finished,
+# exit 130; re-rendered at the spp it reports, it must match bit for bit.
+env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
+    -o "$work/stopped.exr" 2>"$work/log" &
+pid=$!
+sleep 1.5
+kill -INT $pid; wait $pid; status=$?
+[ $status -eq 130 ] || fail "SIGINT during a render: exit status $status, not 130"
+grep -q "interrupted after [0-9]* of 1048576 samples per pixel" "$work/log" \
+    || { fail "SIGINT during a render: no clear message"; cat "$work/log"; }
+spp=$(oiiotool --info -v "$work/stopped.exr" 2>/dev/null | sed -n 's/.*gkrender:spp: \([0-9]*\)$/\1/p')
+requested=$(oiiotool --info -v "$work/stopped.exr" 2>/dev/null | sed -n 's/.*gkrender:spp_requested: \([0-9]*\)$/\1/p')
+if [ -n "$spp" ] && [ "$spp" -ge 1 ] && [ "$spp" -lt 1048576 ] && [ "$requested" = 1048576 ]; then
+    "$gkrender" --scene cloud --res 24x24 --spp "$spp" --no-guides -q -o "$work/whole.exr" \
+        || fail "re-render at $spp spp"
+    idiff -fail 0 -warn 0 "$work/stopped.exr" "$work/whole.exr" >"$work/log" 2>&1 \
+        || { fail "SIGINT during a render: the image is not that of $spp spp"; cat "$work/log"; }
+else
+    fail "SIGINT during a render: gkrender:spp '$spp', gkrender:spp_requested '$requested'"
+fi
+no_temporaries "SIGINT during a render"
+
+# --- a second SIGINT ends the render at once, writing nothing ------------
+env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
+    -o "$work/quit.exr" 2>"$work/log" &
+pid=$!
+sleep 1.5
+kill -INT $pid
+for _ in $(seq 1 200); do grep -q "finishing the pass" "$work/log" && break; sleep 0.01; done
+kill -INT $pid; wait $pid; status=$?
+[ $status -ne 0 ] || fail "a second SIGINT: exit status 0"
+[ -e "$work/quit.exr" ] && fail "a second SIGINT: an output was written"
+grep -q "wrote what was rendered" "$work/log" && fail "a second SIGINT: the render went on to write"
+no_temporaries "a second SIGINT"
 
 # --- kill -9 during a write: the old file stays whole ---------------------
 # Nothing can remove the temporary of a killed process; it keeps a hidden

@@ -1,8 +1,11 @@
 // Properties of the whole render: determinism, AOV consistency, deep output.
 #include <catch2/catch.hpp>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <thread>
 
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
@@ -179,4 +182,41 @@ TEST_CASE("deep samples are sorted and do not overlap")
         total += pixel.size();
     }
     REQUIRE(total > film.deep.size()); // more than the background sample alone
+}
+
+TEST_CASE("a stopped render holds exactly the samples it reports, in every layer")
+{
+    // Stopped from another thread, as gkrender's SIGINT handler does, after
+    // some passes of a render that could not finish: the film must be the
+    // render of the count it reports, bit for bit, its deep samples too.
+    SceneDesc d       = small_cloud(8, 1 << 20);
+    const Scene scene = make_scene(d);
+    std::atomic<bool> stop{false};
+    RenderOptions options{0, false};
+    options.deep = true;
+    options.stop = &stop;
+    std::thread stopper([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        stop = true;
+    });
+    const Film stopped = render(scene, options);
+    stopper.join();
+    const int spp = stopped.samples_per_pixel;
+    REQUIRE(spp >= 1);
+    REQUIRE(spp < d.render.spp);
+
+    d.render.spp     = spp;
+    options.stop     = nullptr;
+    const Film whole = render(make_scene(d), options);
+    REQUIRE(whole.samples_per_pixel == spp);
+    for (const AovLayer& layer : aov_layers()) {
+        INFO("layer " << layer.name);
+        REQUIRE(same_bits(stopped.plane(layer.id), whole.plane(layer.id)));
+    }
+    for (size_t p = 0; p < whole.pixels(); ++p) {
+        REQUIRE(stopped.deep[p].size() == whole.deep[p].size());
+        for (size_t k = 0; k < whole.deep[p].size(); ++k)
+            REQUIRE(std::memcmp(&stopped.deep[p][k], &whole.deep[p][k],
+                                sizeof(DeepSample)) == 0);
+    }
 }
