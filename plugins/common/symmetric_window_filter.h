@@ -17,7 +17,7 @@
 
 namespace gkf {
 
-/// sum w and sum w * Lab of every pixel, four planes padded like the source.
+/// sum w and sum w * Lab of every pixel, four planes laid out like the source.
 class SumPlanes {
 public:
     /// What the hot loop holds by value (see Planes3View).
@@ -46,9 +46,9 @@ public:
         }
     };
 
-    SumPlanes(int width, int height, int pad)
-        : w_(width, height, pad), L_(width, height, pad), a_(width, height, pad),
-          b_(width, height, pad)
+    SumPlanes(int stride, int height, int pad)
+        : w_(stride, height, pad), L_(stride, height, pad), a_(stride, height, pad),
+          b_(stride, height, pad)
     {
     }
     View view() { return {w_.data(), L_.data(), a_.data(), b_.data()}; }
@@ -71,20 +71,21 @@ struct TapList {
     size_t count;
 };
 
-/// The offsets after 0 in row-major order (dy > 0, or dy = 0 and dx > 0),
-/// listed column by column: consecutive taps then add into different rows
+/// The offsets after 0 in row-major order (dy > 0, or dy = 0 and dx > 0) in
+/// planes whose rows are `stride` floats apart, listed column by column:
+/// consecutive taps then add into different rows
 /// of the sums, so a tap's read-modify-write of 8 sums never overlaps the
 /// previous tap's store, which may still sit in the store buffer (a partial
 /// overlap would stall the load until the store retires).
 inline std::vector<HalfWindowTap> forward_half_window(const SpatialKernel& spatial,
-                                                      int width)
+                                                      int stride)
 {
     const int r = spatial.radius();
     std::vector<HalfWindowTap> taps;
     for (int dx = -r; dx <= r; ++dx)
         for (int dy = dx > 0 ? 0 : 1; dy <= r; ++dy)
             taps.push_back(
-                {dx, dy, ptrdiff_t(dy) * width + dx, spatial.log2_weight(dx, dy)});
+                {dx, dy, ptrdiff_t(dy) * stride + dx, spatial.log2_weight(dx, dy)});
     return taps;
 }
 
@@ -148,9 +149,9 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
                              const PixelRegion& region)
 {
     const int r                           = spatial.radius();
-    const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.width);
+    const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.stride);
     const TapList taps{half.data(), half.size()};
-    SumPlanes storage(src.width, src.height, padding_for_radius(r));
+    SumPlanes storage(src.stride, src.height, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
 
     // Bands two apart never touch the same sum (symmetric_band_rows), so
@@ -183,7 +184,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
         const int y = region.y_begin + row;
         for (int x0 = 0; x0 < src.width; x0 += kLanes) {
             const size_t c = src.index(x0, y);
-            write_mean(sums.at(c), load_lab(src.view(), c), c,
+            write_mean(sums.at(c), load_lab(src.view(), c), src.pixel(x0, y),
                        std::min(kLanes, src.width - x0), out);
         }
     });

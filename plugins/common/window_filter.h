@@ -19,6 +19,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -43,23 +44,39 @@ using vbool  = OIIO::simd::vbool8;
 #endif
 constexpr int kLanes = vfloat::elements;
 
-/// One float channel of a width x height image, row-major, with `pad` spare
-/// zero elements before the first and after the last pixel.
+/// One float channel of an image of `height` rows, `stride` floats apart
+/// (the width, or more: see cache_friendly_stride), with at least `pad`
+/// spare zero elements before the first and after the last row.
+///
+/// Each new plane starts at the next of 16 cache-line offsets, in rotation.
+/// The filters read the same index of up to ten planes at once, and large
+/// allocations all start at the same offset into a page, so without this
+/// those ten lines would share one set of an 8-way L1 cache (a 4096-wide
+/// image filtered 1.4 times slower per pixel than a 4000-wide one).
 class Plane {
 public:
     Plane() = default;
-    Plane(int width, int height, int pad)
-        : storage_(size_t(width) * height + 2 * size_t(pad), 0.0f), pad_(pad)
+    Plane(int stride, int height, int pad)
+        : storage_(size_t(stride) * height + 2 * size_t(pad) + kStaggerFloats, 0.0f),
+          offset_(pad + next_stagger())
     {
     }
-    float* data() { return storage_.data() + pad_; }
-    const float* data() const { return storage_.data() + pad_; }
+    float* data() { return storage_.data() + offset_; }
+    const float* data() const { return storage_.data() + offset_; }
     float& operator[](size_t i) { return data()[i]; }
     float operator[](size_t i) const { return data()[i]; }
 
 private:
+    static constexpr int kLineFloats    = 64 / int(sizeof(float));
+    static constexpr int kStaggerFloats = 15 * kLineFloats;
+    static int next_stagger()
+    {
+        static std::atomic<unsigned> planes{0};
+        return kLineFloats * int(planes.fetch_add(1, std::memory_order_relaxed) % 16);
+    }
+
     std::vector<float> storage_;
-    int pad_ = 0;
+    int offset_ = 0; // of the first row in storage_
 };
 
 /// Raw pointers to three planes. Kernels and drivers hold their planes
@@ -69,20 +86,40 @@ struct Planes3View {
     const float* c[3];
 };
 
-/// Three planes (L*, a*, b* or a 3-vector field) of one image.
+/// Three planes (L*, a*, b* or a 3-vector field) of one image. Plane
+/// indices run over rows `stride` floats apart; pixel() is the index of the
+/// same pixel in an interleaved, unpadded image (the job's buffers).
 struct Planes3 {
-    int width = 0, height = 0;
+    int width = 0, height = 0, stride = 0;
     Plane c[3];
 
     Planes3() = default;
-    Planes3(int w, int h, int pad)
-        : width(w), height(h), c{Plane(w, h, pad), Plane(w, h, pad), Plane(w, h, pad)}
+    Planes3(int w, int h, int pad, int row_stride = 0)
+        : width(w), height(h),
+          stride(row_stride > 0 ? row_stride : w), c{Plane(stride, h, pad),
+                                                     Plane(stride, h, pad),
+                                                     Plane(stride, h, pad)}
     {
     }
-    size_t index(int x, int y) const { return size_t(y) * width + x; }
-    size_t size() const { return size_t(width) * height; }
+    size_t index(int x, int y) const { return size_t(y) * stride + x; }
+    size_t pixel(int x, int y) const { return size_t(y) * width + x; }
+    size_t size() const { return size_t(stride) * height; }
     Planes3View view() const { return {{c[0].data(), c[1].data(), c[2].data()}}; }
 };
+
+/// A row stride of at least `width` floats that is an odd number of cache
+/// lines. A window reads 2r + 1 rows of several planes at once; rows whose
+/// stride is a multiple of 4 kB (a width of 1024, 2048 or 4096 floats) fall
+/// into the same few cache sets and evict each other. An odd number
+/// of lines is coprime with every power-of-two set count, so consecutive
+/// rows land in different sets (a 4096-wide image filtered three times
+/// slower per pixel than a 4000-wide one before this).
+inline int cache_friendly_stride(int width)
+{
+    constexpr int kLineFloats = 64 / int(sizeof(float));
+    const int lines           = (width + kLineFloats - 1) / kLineFloats;
+    return (lines % 2 ? lines : lines + 1) * kLineFloats;
+}
 
 /// Padding that lets a block of kLanes pixels read its whole window.
 inline int padding_for_radius(int radius)
@@ -90,12 +127,16 @@ inline int padding_for_radius(int radius)
     return radius + kLanes;
 }
 
-inline Planes3 deinterleave(const float* pixels, int width, int height, int pad)
+/// Planes of an interleaved 3-channel image, rows `stride` floats apart (0:
+/// the width; the window filters pass cache_friendly_stride).
+inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
+                            int stride = 0)
 {
-    Planes3 planes(width, height, pad);
-    for (size_t i = 0, n = planes.size(); i < n; ++i)
-        for (int k = 0; k < 3; ++k)
-            planes.c[k][i] = pixels[3 * i + k];
+    Planes3 planes(width, height, pad, stride);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
+            for (int k = 0; k < 3; ++k)
+                planes.c[k][planes.index(x, y)] = pixels[3 * planes.pixel(x, y) + k];
     return planes;
 }
 
@@ -207,7 +248,7 @@ struct WeightedSum {
     }
 };
 
-/// Writes sum w Lab / sum w of `lanes` pixels from plane index c to the
+/// Writes sum w Lab / sum w of `lanes` pixels from pixel index c to the
 /// interleaved `out`. Every weight can underflow only when the centre itself
 /// has weight ~0 (possible for the extended and trilateral filters); the
 /// pixel keeps its own value `self` then.
@@ -274,7 +315,8 @@ inline void filter_block(const Kernel& kernel, const Planes3& src,
             sum.add(w, lab);
         }
     }
-    write_mean(sum, load_lab(planes, c), c, std::min(kLanes, src.width - x0), out);
+    write_mean(sum, load_lab(planes, c), src.pixel(x0, y),
+               std::min(kLanes, src.width - x0), out);
 }
 
 } // namespace detail

@@ -77,14 +77,14 @@ Planes3 gaussian_prefilter(const Planes3& src, double sigma, int pad, int nthrea
 {
     const std::vector<float> taps = gaussian_taps(sigma);
     const int w = src.width, h = src.height;
-    Planes3 rows(w, h, pad), out(w, h, pad);
+    Planes3 rows(w, h, pad, src.stride), out(w, h, pad, src.stride);
     for (int k = 0; k < 3; ++k) {
         for_each_row(h, nthreads, [&](int y) {
             blur_line(src.c[k].data() + src.index(0, y),
                       rows.c[k].data() + src.index(0, y), w, 1, taps);
         });
         for_each_row(w, nthreads, [&](int x) {
-            blur_line(rows.c[k].data() + x, out.c[k].data() + x, h, w, taps);
+            blur_line(rows.c[k].data() + x, out.c[k].data() + x, h, src.stride, taps);
         });
     }
     return out;
@@ -93,9 +93,9 @@ Planes3 gaussian_prefilter(const Planes3& src, double sigma, int pad, int nthrea
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "extbilateral", [job](int radius) {
-        const int pad = padding_for_radius(radius);
-        const Planes3 lab =
-            deinterleave(input_pixels(job, 0), job->width, job->height, pad);
+        const int pad        = padding_for_radius(radius);
+        const Planes3 lab    = deinterleave(input_pixels(job, 0), job->width, job->height,
+                                            pad, cache_friendly_stride(job->width));
         const double sigma_d = job->params[kSigmaD];
         const Planes3 estimate =
             gaussian_prefilter(lab, job->params[kPreScale] * sigma_d, pad, job->nthreads);

@@ -73,7 +73,7 @@ struct GradientKernel {
 
 Plane gradient_presence(const Planes3& gradient, int pad)
 {
-    Plane has(gradient.width, gradient.height, pad);
+    Plane has(gradient.stride, gradient.height, pad);
     for (size_t i = 0, n = gradient.size(); i < n; ++i) {
         const float g2 = gradient.c[0][i] * gradient.c[0][i] +
                          gradient.c[1][i] * gradient.c[1][i] +
@@ -88,11 +88,12 @@ int run(const gkd_filter_job* job)
     return run_window_filter(job, "gradient", [job](int radius) {
         if (!input_pixels(job, 1))
             return fail(job, "gradient: no gradient layer was passed");
-        const int pad = padding_for_radius(radius);
-        const Planes3 lab =
-            deinterleave(input_pixels(job, 0), job->width, job->height, pad);
+        const int pad     = padding_for_radius(radius);
+        const Planes3 lab = deinterleave(input_pixels(job, 0), job->width, job->height,
+                                         pad, cache_friendly_stride(job->width));
         const Planes3 gradient =
-            deinterleave(input_pixels(job, 1), job->width, job->height, pad);
+            deinterleave(input_pixels(job, 1), job->width, job->height, pad,
+                         cache_friendly_stride(job->width));
         const Plane has = gradient_presence(gradient, pad);
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         auto scale = [job](int param) {
