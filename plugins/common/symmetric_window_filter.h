@@ -73,10 +73,10 @@ struct TapList {
 
 /// The offsets after 0 in row-major order (dy > 0, or dy = 0 and dx > 0) in
 /// planes whose rows are `stride` floats apart, listed column by column:
-/// consecutive taps then add into different rows
-/// of the sums, so a tap's read-modify-write of 8 sums never overlaps the
-/// previous tap's store, which may still sit in the store buffer (a partial
-/// overlap would stall the load until the store retires).
+/// consecutive taps then add into different rows of the sums, so a tap's
+/// read-modify-write of 8 sums never overlaps the previous tap's store,
+/// which may still sit in the store buffer (a partial overlap would stall
+/// the load until the store retires).
 inline std::vector<HalfWindowTap> forward_half_window(const SpatialKernel& spatial,
                                                       int stride)
 {
