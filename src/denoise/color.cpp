@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/parallel.h>
@@ -31,19 +32,9 @@ inline double lab_f_inverse(double t)
     return t > kDelta ? t * t * t : 3.0 * kDelta * kDelta * (t - 4.0 / 29.0);
 }
 
-// The per-pixel formula is cheap next to the filters; parallel_for keeps it
-// from being the serial tail on 4K frames.
-template <class Fn>
-void for_each_pixel(size_t npixels, Fn&& fn)
+void xyz_to_lab_serial(float* xyz, size_t npixels)
 {
-    OIIO::parallel_for(size_t(0), npixels, fn);
-}
-
-} // namespace
-
-void xyz_to_lab(float* xyz, size_t npixels)
-{
-    for_each_pixel(npixels, [xyz](size_t i) {
+    for (size_t i = 0; i < npixels; ++i) {
         float* p  = xyz + 3 * i;
         double fx = lab_f(p[0] / kD65WhiteX);
         double fy = lab_f(p[1] / kD65WhiteY);
@@ -51,12 +42,12 @@ void xyz_to_lab(float* xyz, size_t npixels)
         p[0]      = float(116.0 * fy - 16.0);
         p[1]      = float(500.0 * (fx - fy));
         p[2]      = float(200.0 * (fy - fz));
-    });
+    }
 }
 
-void lab_to_xyz(float* lab, size_t npixels)
+void lab_to_xyz_serial(float* lab, size_t npixels)
 {
-    for_each_pixel(npixels, [lab](size_t i) {
+    for (size_t i = 0; i < npixels; ++i) {
         float* p  = lab + 3 * i;
         double fy = (p[0] + 16.0) / 116.0;
         double fx = fy + p[1] / 500.0;
@@ -64,7 +55,48 @@ void lab_to_xyz(float* lab, size_t npixels)
         p[0]      = float(kD65WhiteX * lab_f_inverse(fx));
         p[1]      = float(kD65WhiteY * lab_f_inverse(fy));
         p[2]      = float(kD65WhiteZ * lab_f_inverse(fz));
+    }
+}
+
+/// Runs `fn(y0, y1)` on bands of rows in parallel, on OIIO's pool (which
+/// --threads bounds). An OCIO error in any band fails the whole call.
+template <class BandFn>
+bool for_each_band(long height, std::string& error, BandFn&& fn)
+{
+    std::mutex error_mutex;
+    OIIO::parallel_for_chunked(0, height, 0, [&](int64_t y0, int64_t y1) {
+        try {
+            fn(long(y0), long(y1));
+        } catch (const OCIO::Exception& e) {
+            std::lock_guard<std::mutex> lock(error_mutex);
+            if (error.empty()) error = format("OpenColorIO: {}", e.what());
+        }
     });
+    return error.empty();
+}
+
+} // namespace
+
+void xyz_to_lab(float* xyz, size_t npixels)
+{
+    OIIO::parallel_for_chunked(0, int64_t(npixels), 0, [xyz](int64_t i0, int64_t i1) {
+        xyz_to_lab_serial(xyz + 3 * i0, size_t(i1 - i0));
+    });
+}
+
+void lab_to_xyz(float* lab, size_t npixels)
+{
+    OIIO::parallel_for_chunked(0, int64_t(npixels), 0, [lab](int64_t i0, int64_t i1) {
+        lab_to_xyz_serial(lab + 3 * i0, size_t(i1 - i0));
+    });
+}
+
+void ColorConversion::apply_rows(float* pixels, long width, long y0, long y1,
+                                 int nchannels) const
+{
+    OCIO::PackedImageDesc desc(pixels + size_t(y0) * width * nchannels, width, y1 - y0,
+                               nchannels);
+    processor_->apply(desc);
 }
 
 bool ColorConversion::apply(float* pixels, long width, long height, int nchannels,
@@ -74,14 +106,9 @@ bool ColorConversion::apply(float* pixels, long width, long height, int nchannel
         error = "colour conversion used before it was set up";
         return false;
     }
-    try {
-        OCIO::PackedImageDesc desc(pixels, width, height, nchannels);
-        processor_->apply(desc);
-    } catch (const OCIO::Exception& e) {
-        error = format("OpenColorIO: {}", e.what());
-        return false;
-    }
-    return true;
+    return for_each_band(height, error, [&](long y0, long y1) {
+        apply_rows(pixels, width, y0, y1, nchannels);
+    });
 }
 
 std::string ColorContext::choose_config_path(const std::string& explicit_path)
@@ -191,16 +218,19 @@ bool ColorContext::conversion(const std::string& from, const std::string& to,
     return true;
 }
 
+// OCIO's CPU processor is thread-safe but runs on the calling thread: both
+// conversions run it on bands of rows in parallel, each band going through
+// the Lab formula while it is still in cache.
 bool rgb_to_lab(const ColorContext& ctx, const std::string& space,
                 const std::string& xyz_space, float* pixels, long width, long height,
                 std::string& error)
 {
     ColorConversion to_xyz;
-    if (!ctx.conversion(space, xyz_space, to_xyz, error) ||
-        !to_xyz.apply(pixels, width, height, 3, error))
-        return false;
-    xyz_to_lab(pixels, size_t(width) * size_t(height));
-    return true;
+    if (!ctx.conversion(space, xyz_space, to_xyz, error)) return false;
+    return for_each_band(height, error, [&](long y0, long y1) {
+        to_xyz.apply_rows(pixels, width, y0, y1, 3);
+        xyz_to_lab_serial(pixels + size_t(y0) * width * 3, size_t(y1 - y0) * width);
+    });
 }
 
 bool lab_to_rgb(const ColorContext& ctx, const std::string& space,
@@ -209,8 +239,10 @@ bool lab_to_rgb(const ColorContext& ctx, const std::string& space,
 {
     ColorConversion from_xyz;
     if (!ctx.conversion(xyz_space, space, from_xyz, error)) return false;
-    lab_to_xyz(pixels, size_t(width) * size_t(height));
-    return from_xyz.apply(pixels, width, height, 3, error);
+    return for_each_band(height, error, [&](long y0, long y1) {
+        lab_to_xyz_serial(pixels + size_t(y0) * width * 3, size_t(y1 - y0) * width);
+        from_xyz.apply_rows(pixels, width, y0, y1, 3);
+    });
 }
 
 } // namespace gk

@@ -32,7 +32,7 @@ void xyz_to_lab(float* xyz, size_t npixels);
 void lab_to_xyz(float* lab, size_t npixels);
 
 /// One OCIO conversion between two named colour spaces, built once and
-/// applied to whole interleaved float buffers.
+/// applied to whole interleaved float buffers, by bands of rows in parallel.
 class ColorConversion {
 public:
     bool valid() const { return bool(processor_); }
@@ -40,6 +40,8 @@ public:
     /// each pixel are converted, the rest left alone.
     bool apply(float* pixels, long width, long height, int nchannels,
                std::string& error) const;
+    /// Converts rows [y0, y1) only; throws OCIO::Exception. Thread-safe.
+    void apply_rows(float* pixels, long width, long y0, long y1, int nchannels) const;
 
 private:
     friend class ColorContext;
