@@ -1,11 +1,33 @@
 #include "temporal_window.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+
+#include <OpenImageIO/parallel.h>
 
 namespace gk {
 
 namespace {
+
+/// Runs `fn(p0, p1)` on ranges of the pixels [0, n) on OIIO's pool, which
+/// --threads bounds. Every pixel writes only its own results, so the output
+/// does not depend on the thread count.
+template <class RangeFn>
+void for_pixel_ranges(size_t n, const RangeFn& fn)
+{
+    OIIO::parallel_for_chunked(
+        0, int64_t(n), 0, [&](int64_t p0, int64_t p1) { fn(size_t(p0), size_t(p1)); });
+}
+
+template <class PixelFn>
+void for_each_pixel(size_t n, const PixelFn& fn)
+{
+    for_pixel_ranges(n, [&](size_t p0, size_t p1) {
+        for (size_t p = p0; p < p1; ++p)
+            fn(p);
+    });
+}
 
 constexpr float kLuminance[3] = {0.2126f, 0.7152f, 0.0722f}; // Rec.709
 
@@ -52,19 +74,23 @@ float sample(const std::vector<float>& plane, int nc, int c, const Taps& t,
 void light_luminance(const FrameLayers& f, const std::vector<LightLayers>& lights,
                      size_t n, std::vector<float>& level, std::vector<float>& variance)
 {
+    struct Planes {
+        const std::vector<float>&a, &b, &variance;
+    };
+    std::vector<Planes> planes;
+    for (const LightLayers& l : lights)
+        planes.push_back({f.at(l.a), f.at(l.b), f.at(l.variance)});
     level.assign(n, 0);
-    std::vector<float> sigma(n, 0);
-    for (const LightLayers& l : lights) {
-        const auto &a = f.at(l.a), &b = f.at(l.b), &var = f.at(l.variance);
-        for (size_t p = 0; p < n; ++p)
-            for (int c = 0; c < 3; ++c) {
-                level[p] += kLuminance[c] * 0.5f * (a[3 * p + c] + b[3 * p + c]);
-                sigma[p] += kLuminance[c] * std::sqrt(std::max(0.0f, var[3 * p + c]));
-            }
-    }
     variance.resize(n);
-    for (size_t p = 0; p < n; ++p)
-        variance[p] = sigma[p] * sigma[p];
+    for_each_pixel(n, [&](size_t p) {
+        float sigma = 0;
+        for (const Planes& l : planes)
+            for (int c = 0; c < 3; ++c) {
+                level[p] += kLuminance[c] * 0.5f * (l.a[3 * p + c] + l.b[3 * p + c]);
+                sigma += kLuminance[c] * std::sqrt(std::max(0.0f, l.variance[3 * p + c]));
+            }
+        variance[p] = sigma * sigma;
+    });
 }
 
 /// Relative L1 difference of the summed guides, and the mask difference.
@@ -95,26 +121,25 @@ colours_match(const std::vector<float>& level_now, const std::vector<float>& var
 {
     std::vector<char> ok(valid.size(), 0);
     const int r = s.colour_radius;
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            const size_t p = size_t(y) * size_t(w) + size_t(x);
-            if (!valid[p]) continue;
-            double now = 0, then = 0, var = 0;
-            int count = 0;
-            for (int dy = std::max(0, y - r); dy <= std::min(h - 1, y + r); ++dy)
-                for (int dx = std::max(0, x - r); dx <= std::min(w - 1, x + r); ++dx) {
-                    const size_t q = size_t(dy) * size_t(w) + size_t(dx);
-                    if (!valid[q]) continue;
-                    now += level_now[q], then += level_then[q];
-                    var += var_now[q] + var_then[q];
-                    ++count;
-                }
-            // The variance of a difference of two means of `count` pixels.
-            const double d = (now - then) / count, se2 = var / (double(count) * count);
-            const double allowed = s.colour_sigmas * std::sqrt(se2) +
-                                   s.relative_tolerance * std::abs(now / count);
-            ok[p] = std::abs(d) <= allowed;
-        }
+    for_each_pixel(valid.size(), [&](size_t p) {
+        if (!valid[p]) return;
+        const int x = int(p % size_t(w)), y = int(p / size_t(w));
+        double now = 0, then = 0, var = 0;
+        int count = 0;
+        for (int dy = std::max(0, y - r); dy <= std::min(h - 1, y + r); ++dy)
+            for (int dx = std::max(0, x - r); dx <= std::min(w - 1, x + r); ++dx) {
+                const size_t q = size_t(dy) * size_t(w) + size_t(dx);
+                if (!valid[q]) continue;
+                now += level_now[q], then += level_then[q];
+                var += var_now[q] + var_then[q];
+                ++count;
+            }
+        // The variance of a difference of two means of `count` pixels.
+        const double d = (now - then) / count, se2 = var / (double(count) * count);
+        const double allowed = s.colour_sigmas * std::sqrt(se2) +
+                               s.relative_tolerance * std::abs(now / count);
+        ok[p] = std::abs(d) <= allowed;
+    });
     return ok;
 }
 
@@ -142,8 +167,8 @@ void add_side(const FrameLayers& current, const std::vector<const FrameLayers*>&
     for (const FrameLayers* frame : side) {
         // One step: where each pixel's point is in `frame`, by `from`'s motion.
         const std::vector<float>& step = from->at(motion);
-        Taps t;
-        for (size_t p = 0; p < n; ++p)
+        for_each_pixel(n, [&](size_t p) {
+            Taps t;
             if (valid[p] && bilinear_taps(u[p], v[p], w, h, t)) {
                 u[p] += sample(step, 2, 0, t);
                 v[p] += sample(step, 2, 1, t);
@@ -151,37 +176,49 @@ void add_side(const FrameLayers& current, const std::vector<const FrameLayers*>&
             } else {
                 valid[p] = 0;
             }
+        });
         std::vector<float> level_then(n, 0), var_then(n, 0), level_full, var_full;
         light_luminance(*frame, lights, n, level_full, var_full);
         // Plain weights for the variance too: neighbouring interpolated
         // pixels share taps, so for a box mean that is the safer bound.
-        for (size_t p = 0; p < n; ++p)
+        for_each_pixel(n, [&](size_t p) {
+            Taps t;
             if (valid[p] && bilinear_taps(u[p], v[p], w, h, t)) {
                 level_then[p] = sample(level_full, 1, 0, t);
                 var_then[p]   = sample(var_full, 1, 0, t);
             }
+        });
         const std::vector<char> colour_ok =
             colours_match(level_now, var_now, level_then, var_then, valid, w, h, s);
-        for (size_t p = 0; p < n; ++p) {
-            if (!valid[p]) continue;
-            ++report.samples_offered;
-            bilinear_taps(u[p], v[p], w, h, t);
-            if (!colour_ok[p] || !guides_match(current, *frame, p, t, s)) {
-                // What this frame shows there is something else: its motion
-                // would lead the chain onto another surface.
-                valid[p] = 0;
-                continue;
-            }
-            ++report.samples_kept;
-            sums.weight[p] += 1;
-            for (size_t l = 0; l < lights.size(); ++l)
-                for (int c = 0; c < 3; ++c) {
-                    sums.a[l][3 * p + c] += sample(frame->at(lights[l].a), 3, c, t);
-                    sums.b[l][3 * p + c] += sample(frame->at(lights[l].b), 3, c, t);
-                    sums.variance[l][3 * p + c] +=
-                        sample(frame->at(lights[l].variance), 3, c, t, true);
+        std::atomic<long long> offered{0}, kept{0};
+        for_pixel_ranges(n, [&](size_t p0, size_t p1) {
+            long long range_offered = 0, range_kept = 0;
+            for (size_t p = p0; p < p1; ++p) {
+                if (!valid[p]) continue;
+                ++range_offered;
+                Taps t;
+                bilinear_taps(u[p], v[p], w, h, t);
+                if (!colour_ok[p] || !guides_match(current, *frame, p, t, s)) {
+                    // What this frame shows there is something else: its
+                    // motion would lead the chain onto another surface.
+                    valid[p] = 0;
+                    continue;
                 }
-        }
+                ++range_kept;
+                sums.weight[p] += 1;
+                for (size_t l = 0; l < lights.size(); ++l)
+                    for (int c = 0; c < 3; ++c) {
+                        sums.a[l][3 * p + c] += sample(frame->at(lights[l].a), 3, c, t);
+                        sums.b[l][3 * p + c] += sample(frame->at(lights[l].b), 3, c, t);
+                        sums.variance[l][3 * p + c] +=
+                            sample(frame->at(lights[l].variance), 3, c, t, true);
+                    }
+            }
+            offered += range_offered;
+            kept += range_kept;
+        });
+        report.samples_offered += offered;
+        report.samples_kept += kept;
         from = frame;
     }
 }
@@ -228,13 +265,14 @@ TemporalReport average_window(FrameLayers& current,
     for (size_t l = 0; l < lights.size(); ++l) {
         std::vector<float>&a = current.at(lights[l].a), &b = current.at(lights[l].b),
         &var = current.at(lights[l].variance);
-        for (size_t p = 0; p < n; ++p)
+        for_each_pixel(n, [&](size_t p) {
             for (int c = 0; c < 3; ++c) {
                 const float k  = sums.weight[p];
                 a[3 * p + c]   = sums.a[l][3 * p + c] / k;
                 b[3 * p + c]   = sums.b[l][3 * p + c] / k;
                 var[3 * p + c] = sums.variance[l][3 * p + c] / (k * k);
             }
+        });
     }
     return report;
 }

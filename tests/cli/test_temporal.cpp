@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include <OpenImageIO/imagebuf.h>
@@ -168,6 +169,31 @@ TEST_CASE("the neighbours are reprojected along the motion AOVs")
             REQUIRE(now.at("indirect_a")[3 * p] ==
                     Approx(ramp_at(0)(x, y)).margin(0.005));
         }
+}
+
+TEST_CASE("the window averages the same on one thread as on several")
+{
+    // Half the pixels change between the frames, so both the kept and the
+    // rejected paths run; every pixel writes only its own sums.
+    auto half_changed          = [](int x, int) { return x < kW / 2 ? 1.0f : 3.0f; };
+    const FrameLayers previous = noisy_frame(half_changed, 1e-4f, 2);
+    const FrameLayers next     = noisy_frame(flat, 1e-4f, 3);
+    auto averaged              = [&](int threads) {
+        OIIO::attribute("threads", threads);
+        FrameLayers now = noisy_frame(flat, 1e-4f, 1);
+        const TemporalReport report =
+            average_window(now, {&previous}, {&next}, kW, kH, kIndirect);
+        return std::make_pair(now, report);
+    };
+    const auto [one, one_report]   = averaged(1);
+    const auto [four, four_report] = averaged(4);
+    OIIO::attribute("threads", 0);
+    CHECK(one_report.samples_kept < one_report.samples_offered);
+    CHECK(one_report.samples_kept == four_report.samples_kept);
+    CHECK(one_report.samples_offered == four_report.samples_offered);
+    for (const char* layer : {"indirect_a", "indirect_b", "indirect_variance"})
+        REQUIRE(std::memcmp(one.at(layer).data(), four.at(layer).data(),
+                            one.at(layer).size() * sizeof(float)) == 0);
 }
 
 TEST_CASE("gkdenoise --denoise:frames on a gkrender shot", "[binary]")
