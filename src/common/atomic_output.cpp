@@ -52,7 +52,9 @@ void remove_temporaries_at_exit()
         }
 }
 
-void install_signal_handlers()
+} // namespace
+
+void install_temporary_cleanup()
 {
     static std::once_flag once;
     std::call_once(once, [] {
@@ -70,9 +72,11 @@ void install_signal_handlers()
     });
 }
 
+namespace {
+
 void register_temporary(const std::string& path)
 {
-    install_signal_handlers();
+    install_temporary_cleanup();
     if (path.size() >= sizeof(TemporarySlot::path)) return;
     std::lock_guard<std::mutex> lock(g_slots_mutex);
     for (TemporarySlot& slot : g_temporaries)

@@ -48,6 +48,11 @@ private:
     std::vector<Output> outputs_;
 };
 
+/// Installs the SIGINT, SIGTERM and SIGHUP handlers that remove the
+/// temporaries of writes in progress (once; the first write does it too).
+/// A handler that means to defer to them installs them first.
+void install_temporary_cleanup();
+
 /// Removes the temporaries of every write in progress; async-signal-safe
 /// (unlink only), for fatal-signal handlers.
 void remove_temporaries_in_signal_handler() noexcept;

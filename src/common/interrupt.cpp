@@ -23,7 +23,7 @@ extern "C" void on_interrupt(int signal_number)
 {
     if (g_requested.exchange(true)) {
         // The second: end now, as the default action would, leaving no
-        // temporaries (there are none while rendering, but be sure).
+        // temporaries of the writes in progress.
         remove_temporaries_in_signal_handler();
         ::signal(signal_number, SIG_DFL);
         ::raise(signal_number);
@@ -41,6 +41,9 @@ InterruptRequest::InterruptRequest(const char* notice)
     assert(!was_installed && "one InterruptRequest at a time");
     g_notice = notice;
     g_requested.store(false);
+    // Installed now, the temporaries' handler is the one restored at the
+    // end, rather than skipped by a first write that finds this one.
+    install_temporary_cleanup();
     ::sigaction(SIGINT, nullptr, &g_previous);
     if (g_previous.sa_handler == SIG_IGN) return; // nohup and background jobs
     struct sigaction action {};

@@ -1,8 +1,8 @@
 // Ctrl-C as a request rather than an end: while an InterruptRequest lives,
 // the first SIGINT only sets a flag that long work polls at its safe points
 // (gkrender finishes the pass in progress and writes what it has), and a
-// second SIGINT ends the program at once, as an unhandled one would. One
-// request at a time per process.
+// second SIGINT ends the program at once, removing the temporaries of writes
+// in progress, as an unhandled one would. One request at a time per process.
 #pragma once
 
 #include <atomic>

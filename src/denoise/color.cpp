@@ -64,15 +64,23 @@ template <class BandFn>
 bool for_each_band(long height, std::string& error, BandFn&& fn)
 {
     std::mutex error_mutex;
+    bool failed = false;
+    // Nothing may leave a band: the pool would drop it, and the band with it.
+    auto record = [&](const char* what) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!failed) error = format("OpenColorIO: {}", what);
+        failed = true;
+    };
     OIIO::parallel_for_chunked(0, height, 0, [&](int64_t y0, int64_t y1) {
         try {
             fn(long(y0), long(y1));
-        } catch (const OCIO::Exception& e) {
-            std::lock_guard<std::mutex> lock(error_mutex);
-            if (error.empty()) error = format("OpenColorIO: {}", e.what());
+        } catch (const std::exception& e) {
+            record(e.what());
+        } catch (...) {
+            record("unknown error");
         }
     });
-    return error.empty();
+    return !failed;
 }
 
 } // namespace

@@ -479,22 +479,15 @@ void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
     }
 }
 
-/// Renders `scene`; a first Ctrl-C ends it after the pass in progress, a
-/// second ends the program.
-Film render_until_interrupted(const Scene& scene, RenderOptions options)
-{
-    InterruptRequest interrupt(
-        "\ngkrender: interrupted: finishing the pass in progress, then writing what was "
-        "rendered (Ctrl-C again to quit at once, writing nothing)\n");
-    options.stop = &interrupt.flag();
-    return render(scene, options);
-}
-
 /// Renders and writes one still or one frame of a shot (frame < 0: a still).
-/// False where the render was interrupted: what was rendered is written, with
-/// its true spp, and no further frame should be.
+/// A first Ctrl-C meanwhile ends the render after the pass in progress and
+/// lets the outputs be written, with their true spp; a second ends the
+/// program. False where that happened: no further frame should be rendered.
 bool render_frame(const Options& o, const SceneDesc& desc, int frame)
 {
+    InterruptRequest interrupt(
+        "\ngkrender: interrupted: finishing the pass in progress and writing what was "
+        "rendered (Ctrl-C again to quit at once, writing nothing)\n");
     const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
     RenderOptions ro;
     ro.threads         = o.threads;
@@ -503,8 +496,9 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame)
     ro.deep_bins       = o.deep_bins;
     ro.guides          = o.guides;
     ro.noise_free_only = o.guides_only;
+    ro.stop            = &interrupt.flag();
     auto start         = std::chrono::steady_clock::now();
-    Film film          = render_until_interrupted(scene, ro);
+    Film film          = render(scene, ro);
     double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -517,7 +511,7 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame)
         fail(error.empty() ? "writing the outputs failed" : error);
     const std::string what =
         desc.name + (frame < 0 ? "" : Strutil::fmt::format(" frame {}", frame));
-    if (spp < scene.render.spp) {
+    if (interrupt.requested()) {
         std::fprintf(stderr,
                      "gkrender: %s was interrupted after %d of %d samples per pixel; "
                      "wrote what was rendered to %s (gkrender:spp %d)\n",

@@ -52,13 +52,22 @@ for signal in TERM INT; do
     fi
 done
 
+# Waits (up to 20 s) until process $1 has a SIGINT handler (bit 2 of SigCgt).
+catches_sigint() {
+    for _ in $(seq 1 200); do
+        mask=$(sed -n 's/^SigCgt:\s*//p' "/proc/$1/status" 2>/dev/null)
+        [ -n "$mask" ] && (( (16#$mask >> 1) & 1 )) && return 0
+        sleep 0.1
+    done
+}
+
 # --- SIGINT during a render: what was rendered is written, with its true spp
-# Stopped after a second, a render of 2^20 spp writes the passes it finished,
+# Stopped a second into it, a render of 2^20 spp writes the passes it finished,
 # exit 130; re-rendered at the spp it reports, it must match bit for bit.
 env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
     -o "$work/stopped.exr" 2>"$work/log" &
 pid=$!
-sleep 1.5
+catches_sigint $pid; sleep 1
 kill -INT $pid; wait $pid; status=$?
 [ $status -eq 130 ] || fail "SIGINT during a render: exit status $status, not 130"
 grep -q "interrupted after [0-9]* of 1048576 samples per pixel" "$work/log" \
@@ -79,7 +88,7 @@ no_temporaries "SIGINT during a render"
 env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
     -o "$work/quit.exr" 2>"$work/log" &
 pid=$!
-sleep 1.5
+catches_sigint $pid; sleep 1
 kill -INT $pid
 for _ in $(seq 1 200); do grep -q "finishing the pass" "$work/log" && break; sleep 0.01; done
 kill -INT $pid; wait $pid; status=$?
