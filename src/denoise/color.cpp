@@ -107,18 +107,6 @@ void ColorConversion::apply_rows(float* pixels, long width, long y0, long y1,
     processor_->apply(desc);
 }
 
-bool ColorConversion::apply(float* pixels, long width, long height, int nchannels,
-                            std::string& error) const
-{
-    if (!processor_) {
-        error = "colour conversion used before it was set up";
-        return false;
-    }
-    return for_each_band(height, error, [&](long y0, long y1) {
-        apply_rows(pixels, width, y0, y1, nchannels);
-    });
-}
-
 std::string ColorContext::choose_config_path(const std::string& explicit_path)
 {
     if (!explicit_path.empty()) return explicit_path;

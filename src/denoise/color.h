@@ -32,15 +32,14 @@ void xyz_to_lab(float* xyz, size_t npixels);
 void lab_to_xyz(float* lab, size_t npixels);
 
 /// One OCIO conversion between two named colour spaces, built once and
-/// applied to whole interleaved float buffers, by bands of rows in parallel.
+/// applied to interleaved float images by bands of rows.
 class ColorConversion {
 public:
     bool valid() const { return bool(processor_); }
-    /// `pixels` is width*height*nchannels floats; the first three channels of
-    /// each pixel are converted, the rest left alone.
-    bool apply(float* pixels, long width, long height, int nchannels,
-               std::string& error) const;
-    /// Converts rows [y0, y1) only; throws OCIO::Exception. Thread-safe.
+    /// Converts rows [y0, y1) of `pixels`, an interleaved image of `width`
+    /// pixels a row and `nchannels` floats a pixel: the first three channels
+    /// of each pixel, the rest left alone. Throws OCIO::Exception.
+    /// Thread-safe, so bands of one image can run in parallel.
     void apply_rows(float* pixels, long width, long y0, long y1, int nchannels) const;
 
 private:
