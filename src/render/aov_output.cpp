@@ -25,6 +25,7 @@ void add_metadata(ImageSpec& spec, const OutputMetadata& meta)
     spec.attribute("gkrender:render_time", float(meta.render_seconds));
     spec.attribute("gkrender:background", meta.transparent ? "transparent" : "visible");
     if (meta.frame >= 0) spec.attribute("gkrender:frame", meta.frame);
+    if (meta.camera) add_exr_camera(spec, *meta.camera);
 }
 
 bool write_image_file(const std::string& path, const ImageSpec& spec, const float* pixels,

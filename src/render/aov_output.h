@@ -3,8 +3,10 @@
 // names and meanings are documented in docs/aovs.md.
 #pragma once
 
+#include <optional>
 #include <string>
 
+#include "exr_camera.h"
 #include "film.h"
 
 namespace gk {
@@ -17,6 +19,7 @@ struct OutputMetadata {
     bool transparent      = false;
     int frame             = -1; // of a shot; -1 for a still
     int spp_requested     = 0;  // more than spp where the render was stopped early
+    std::optional<ExrCameraMatrices> camera; // worldToCamera and worldToNDC
 };
 
 struct FlatOutputOptions {

@@ -36,6 +36,15 @@ public:
     bool project_direction(const Vec3& d, float& x, float& y) const;
     int width() const { return width_; }
     int height() const { return height_; }
+    Vec3 position() const { return position_; }
+    /// Unit axes: right and up in the image, forward the view direction.
+    Vec3 right() const { return right_; }
+    Vec3 up() const { return up_; }
+    Vec3 forward() const { return forward_; }
+    /// The tangent of half the field of view across the image's width and
+    /// across its height.
+    float tan_half_width() const { return tan_half_fov_ * width_ / fov_axis_pixels_; }
+    float tan_half_height() const { return tan_half_fov_ * height_ / fov_axis_pixels_; }
 
 private:
     Vec3 position_, forward_, right_, up_;

@@ -1,5 +1,6 @@
 // gkrender: an unbiased volumetric path tracer for OpenVDB media that writes
 // the EXR AOVs gkdenoise needs. A thin main over src/render.
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -24,6 +25,7 @@
 #include "common/spelling.h"
 #include "gk/version.h"
 #include "render/aov_output.h"
+#include "render/exr_camera.h"
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
 #include "render/vdb_file_check.h"
@@ -56,7 +58,8 @@ const char* kExamples = R"(Examples
   gkrender --scene cloud --spp 64 -o cloud.exr --preview cloud.png
   gkrender --scene shot.json --res 960x540 --deep shot_deep.exr -o shot.exr
   gkrender --scene cloud-anim --frames 1-48 --res 400x400 -o shot.####.exr
-  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer -o guides.exr)";
+  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer -o guides.exr
+  gkrender --scene cloud_vdb.json --camera-from arnold_beauty.exr --guides-only -o guides.exr)";
 
 struct Options {
     std::string scene       = "cloud", output, deep_output, preview, write_vdb,
@@ -66,7 +69,8 @@ struct Options {
     bool transparent = false, quiet = false, half = false, guides = true,
          guides_only = false;
     std::string layer_prefix;
-    std::string frames; // --frames; "" = the scene's own range, or a still
+    std::string frames;      // --frames; "" = the scene's own range, or a still
+    std::string camera_from; // --camera-from; may have a frame wildcard
 };
 
 /// The flat file's layers, from the one AOV list.
@@ -131,6 +135,12 @@ std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
            "built-in 'cloud' (default), 'smoke' or 'cloud-anim' (a shot), "
            "or a JSON scene file (docs/scene-format.md)",
            text(o.scene)},
+          {"--camera-from FILE.exr",
+           "take the camera (pose, field of view, resolution) from another renderer's "
+           "frame, from OpenEXR's standard worldToCamera and worldToNDC header "
+           "attributes (Arnold, RenderMan, Karma and gkrender write them). With a frame "
+           "wildcard, each frame of a shot takes its own file's camera",
+           text(o.camera_from)},
           {"--res WxH", "image size (overrides the scene)",
            [&o](const std::vector<std::string>& v) {
                auto parts = Strutil::splits(v[0], "x");
@@ -239,6 +249,9 @@ void check_options(const Options& o)
     if (o.guides_only && (!o.deep_output.empty() || !o.preview.empty()))
         fail("--guides-only traces no light, so there is no deep image or preview to "
              "write; drop --deep and --preview");
+    if (!o.camera_from.empty() && o.width > 0)
+        fail("--res and --camera-from both set the image size: drop --res, the camera's "
+             "file gives its display window");
     if (o.layer_prefix.find('.') != std::string::npos)
         fail("--layer-prefix '" + o.layer_prefix +
              "' must be one layer name, without '.': for example ViewLayer");
@@ -466,6 +479,47 @@ std::vector<int> frames_to_render(const Options& o, const SceneDesc& desc)
     return frames;
 }
 
+/// --camera-from: another renderer's camera replaces the scene's. In a shot
+/// each frame's file is a camera key at that frame, so that the motion
+/// layers follow the camera too (before the first frame and after the last,
+/// keys hold).
+void take_cameras_from_exr(SceneDesc& desc, const Options& o,
+                           const std::vector<int>& frames)
+{
+    if (o.camera_from.empty()) return;
+    std::string pattern, inline_range;
+    const bool wildcard = frame_pattern(o.camera_from, pattern, inline_range);
+    desc.camera_keys    = {};
+    if (!wildcard) {
+        desc.camera = read_exr_camera(o.camera_from);
+        validate_scene(desc);
+        return;
+    }
+    if (frames.empty())
+        fail("--camera-from '" + o.camera_from +
+             "' has a frame wildcard, but the scene is a still: pass --frames");
+    std::vector<int> keyed = frames;
+    std::sort(keyed.begin(), keyed.end());
+    keyed.erase(std::unique(keyed.begin(), keyed.end()), keyed.end());
+    CameraKeys& keys = desc.camera_keys;
+    for (int frame : keyed) {
+        const std::string path  = substitute_frame(o.camera_from, frame);
+        const CameraDesc camera = read_exr_camera(path);
+        if (frame != keyed.front() &&
+            (camera.width != desc.camera.width || camera.height != desc.camera.height))
+            fail(Strutil::fmt::format("--camera-from: '{}' is {}x{}, but frame {} was "
+                                      "{}x{}: the frames of a shot have one size",
+                                      path, camera.width, camera.height, keyed.front(),
+                                      desc.camera.width, desc.camera.height));
+        if (frame == keyed.front()) desc.camera = camera;
+        keys.position.add(frame, camera.position);
+        keys.target.add(frame, camera.target);
+        keys.up.add(frame, camera.up);
+        keys.fov_degrees.add(frame, camera.fov_degrees);
+    }
+    validate_scene(desc);
+}
+
 /// Before frame one: every frame's VDB of a sequence is there.
 void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
 {
@@ -503,9 +557,14 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame)
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
     const int spp = film.samples_per_pixel;
-    OutputMetadata meta{
-        desc.name,       spp, scene.render.seed, secs, scene.render.transparent, frame,
-        scene.render.spp};
+    OutputMetadata meta{desc.name,
+                        spp,
+                        scene.render.seed,
+                        secs,
+                        scene.render.transparent,
+                        frame,
+                        scene.render.spp,
+                        exr_camera_matrices(scene.camera)};
     std::string error;
     if (!write_outputs(o, film, meta, error))
         fail(error.empty() ? "writing the outputs failed" : error);
@@ -541,8 +600,9 @@ int main(int argc, char** argv)
         OIIO::attribute("exr_threads", o.threads);
     }
     try {
-        const SceneDesc desc          = load_scene(o);
+        SceneDesc desc                = load_scene(o);
         const std::vector<int> frames = frames_to_render(o, desc);
+        take_cameras_from_exr(desc, o, frames);
         check_outputs(frames, o);
         check_memory(desc, o);
         check_sequence_files(desc, frames);

@@ -74,6 +74,27 @@ if command -v oiiotool >/dev/null; then
     oiiotool "$work/guides.exr" --ch mask.Y,gradient.X,depth.Z "$work/flat.exr" --ch mask.Y,gradient.X,depth.Z \
         --diff >"$work/diff" 2>&1 || { echo "FAIL: --guides-only mask differs from a full render"; cat "$work/diff"; failures=$((failures + 1)); }
 fi
+# --camera-from takes the camera from OpenEXR's worldToCamera and worldToNDC,
+# which gkrender writes too: a scene with a camera of its own, given
+# guides.exr's, sees the cloud as guides.exr does, and without it does not.
+"$gkrender" --write-vdb "$work/cloud.vdb" -q || { echo "FAIL: --write-vdb cloud"; failures=$((failures + 1)); }
+echo '{"medium": {"vdb": "cloud.vdb"}, "camera": {"position": [2.5, 1, 1.5], "target": [0, 0, 0], "fov": 55, "resolution": [20, 20]}}' >"$work/other.json"
+"$gkrender" --scene "$work/other.json" --camera-from "$work/guides.exr" --spp 4 -q --guides-only -o "$work/borrowed.exr" \
+    || { echo "FAIL: render --camera-from"; failures=$((failures + 1)); }
+"$gkrender" --scene "$work/other.json" --res 24x24 --spp 4 -q --guides-only -o "$work/own.exr" \
+    || { echo "FAIL: render the other camera"; failures=$((failures + 1)); }
+if command -v oiiotool >/dev/null; then
+    oiiotool --fail 1e-3 "$work/guides.exr" --ch mask.Y,depth.Z "$work/borrowed.exr" --ch mask.Y,depth.Z --diff >"$work/diff" 2>&1 \
+        || { echo "FAIL: --camera-from guides.exr does not see what guides.exr saw"; cat "$work/diff"; failures=$((failures + 1)); }
+    oiiotool --fail 1e-3 "$work/guides.exr" --ch mask.Y "$work/own.exr" --ch mask.Y --diff >/dev/null 2>&1 \
+        && { echo "FAIL: the scene's own camera sees what guides.exr saw: the test shows nothing"; failures=$((failures + 1)); }
+fi
+oiiotool --pattern constant:color=0.5 8x8 3 -o "$work/nocamera.exr" 2>/dev/null
+expect_error "'$work/nocamera.exr' has no worldToCamera in its header" --camera-from "$work/nocamera.exr" --spp 1 -o "$work/a.exr"
+expect_error "cannot read '$work/none.exr'" --camera-from "$work/none.exr" --spp 1 -o "$work/a.exr"
+expect_error "--res and --camera-from both set the image size" --camera-from "$work/guides.exr" --res 8x8 -o "$work/a.exr"
+expect_error "has a frame wildcard, but the scene is a still" --camera-from "$work/shot.####.exr" --spp 1 -o "$work/a.exr"
+[ -e "$work/a.exr" ] && { echo "FAIL: --camera-from error left an output behind"; failures=$((failures + 1)); }
 # A frame rendered alone is the same frame of the sequence, bit for bit, and
 # the frames of a shot carry their number and the motion layers.
 "$gkrender" --scene cloud-anim --frames 1-3 --res 16x16 --spp 2 -q -o "$work/shot.####.exr" \
@@ -89,6 +110,17 @@ if command -v oiiotool >/dev/null; then
     grep -q "gkrender:frame: 3" <<<"$info" || { echo "FAIL: no gkrender:frame in frame 3"; failures=$((failures + 1)); }
     grep -q "motion_prev.X" <<<"$info" || { echo "FAIL: no motion layers in a shot"; failures=$((failures + 1)); }
     oiiotool --info -v "$work/flat.exr" | grep -q "motion_prev" && { echo "FAIL: motion layers in a still"; failures=$((failures + 1)); }
+fi
+# In a shot, each frame's file is that frame's camera: the guides of frame 2,
+# motion included, from the cameras of the shot's own files.
+"$gkrender" --scene cloud-anim --frames 1-3 --res 16x16 --spp 2 -q --guides-only -o "$work/own.####.exr" \
+    || { echo "FAIL: guides of a shot"; failures=$((failures + 1)); }
+"$gkrender" --scene cloud-anim --frames 1-3 --camera-from "$work/shot.####.exr" --spp 2 -q --guides-only \
+    -o "$work/borrowed.####.exr" || { echo "FAIL: guides of a shot --camera-from"; failures=$((failures + 1)); }
+if command -v oiiotool >/dev/null; then
+    oiiotool --fail 1e-3 "$work/own.0002.exr" --ch mask.Y,depth.Z,motion_prev.X,motion_prev.Y,motion_next.X,motion_next.Y \
+        "$work/borrowed.0002.exr" --ch mask.Y,depth.Z,motion_prev.X,motion_prev.Y,motion_next.X,motion_next.Y \
+        --diff >"$work/diff" 2>&1 || { echo "FAIL: frame 2's guides differ with --camera-from shot.####.exr"; cat "$work/diff"; failures=$((failures + 1)); }
 fi
 [ $failures -eq 0 ] && echo "gkrender command line: all checks passed"
 exit $failures
