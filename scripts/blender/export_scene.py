@@ -9,8 +9,8 @@ What it carries over: the scene camera (matrix_world, field of view and
 sensor fit, resolution), one volume object (its VDB file, grid and
 matrix_world, and its material's density, colour and anisotropy when they
 are plain values), sun lamps (direction and irradiance) and a constant world
-colour. It says what it cannot carry over (other lamp types, textured
-worlds, a pixel filter other than a 1-pixel box) instead of guessing.
+colour, and Cycles' pixel filter. It says what it cannot carry over (other
+lamp types, textured worlds) instead of guessing.
 
 So that gkrender's guides line up with the Cycles render, both must place
 the VDB alike: Blender applies the object's matrix_world after the grid's
@@ -191,10 +191,11 @@ def export_render(scene):
         cycles = scene.cycles
         settings["spp"] = int(cycles.samples)
         settings["max_depth"] = int(cycles.volume_bounces) + 1
-        if cycles.pixel_filter_type != "BOX" or abs(cycles.filter_width - 1.0) > 1e-6:
-            warn(f"Cycles' pixel filter is {cycles.pixel_filter_type} "
-                 f"{cycles.filter_width:g} px; gkrender's is a 1-pixel box, so edge "
-                 "pixels of the mask will differ (set Film > Pixel Filter to Box, 1 px)")
+        # gkrender's pixel filters take Cycles' names and widths.
+        filter_types = {"BOX": "box", "GAUSSIAN": "gaussian",
+                        "BLACKMAN_HARRIS": "blackman-harris"}
+        settings["pixel_filter"] = {"type": filter_types[cycles.pixel_filter_type],
+                                    "width": float(cycles.filter_width)}
     return settings
 
 

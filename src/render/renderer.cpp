@@ -205,7 +205,8 @@ void store_pixel(const PixelAccumulator& acc, int spp, bool transparent, size_t 
 template <typename MediumT>
 void trace_tile(const Scene& scene, const MediumT& medium,
                 const tbb::blocked_range2d<int>& tile, int first, int end,
-                const RenderOptions& options, const DepthRange& range, const Film& film,
+                const RenderOptions& options, const DepthRange& range,
+                const PixelFilter& filter, const Film& film,
                 std::vector<PixelAccumulator>& accumulators)
 {
     PathSettings settings;
@@ -222,8 +223,8 @@ void trace_tile(const Scene& scene, const MediumT& medium,
                 Rng rng = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
                 // y's jitter first: the order GCC gave the arguments of the
                 // call this replaced, so that earlier renders stay reproducible.
-                const float sy = y + rng.uniform();
-                const float sx = x + rng.uniform();
+                const float sy = y + filter.offset(rng.uniform());
+                const float sx = x + filter.offset(rng.uniform());
                 Ray ray        = scene.camera.generate_ray(sx, sy);
                 CameraSampleResult r;
                 if (options.noise_free_only)
@@ -264,6 +265,7 @@ void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions
     const int w = film.width, h = film.height, spp = scene.render.spp;
     const DepthRange range =
         depth_range(medium.bounds(), scene.camera.generate_ray(0, 0).origin);
+    const PixelFilter filter(scene.render.pixel_filter);
     std::vector<PixelAccumulator> accumulators(
         film.pixels(), PixelAccumulator(options.deep ? options.deep_bins : 0));
     ProgressBar progress("gkrender", (long long)w * h * spp, options.progress);
@@ -282,7 +284,7 @@ void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions
             tbb::parallel_for(tbb::blocked_range2d<int>(0, h, 16, 0, w, 16),
                               [&](const tbb::blocked_range2d<int>& tile) {
                                   trace_tile(scene, medium, tile, done, done + count,
-                                             options, range, film, accumulators);
+                                             options, range, filter, film, accumulators);
                                   progress.advance((long long)tile.rows().size() *
                                                    tile.cols().size() * count);
                               });

@@ -478,6 +478,33 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
     }
 }
 
+/// "pixel_filter": {"type": "gaussian", "width": 1.5}, as Cycles' Film panel.
+void read_pixel_filter(const json& j, const std::string& file, PixelFilterDesc& filter)
+{
+    read_object(j, "render.pixel_filter", file, [&](ObjectReader& r) {
+        std::string type = pixel_filter_name(filter.type);
+        r.read("type", type);
+        std::vector<std::string> names;
+        bool known = false;
+        for (PixelFilterType t : {PixelFilterType::box, PixelFilterType::gaussian,
+                                  PixelFilterType::blackman_harris}) {
+            names.push_back(pixel_filter_name(t));
+            if (type == names.back()) {
+                filter.type = t;
+                known       = true;
+            }
+        }
+        if (!known)
+            r.fail("render.pixel_filter.type",
+                   format("'{}' is not a pixel filter ({}){}", type,
+                          OIIO::Strutil::join(names, ", "), did_you_mean(type, names)));
+        r.read("width", filter.width);
+        if (!(filter.width > 0 && filter.width <= 16))
+            r.fail("render.pixel_filter.width",
+                   format("{} must be in (0, 16] pixels", filter.width));
+    });
+}
+
 void read_render(const json& j, const std::string& file, RenderSettings& s)
 {
     read_object(j, "render", file, [&](ObjectReader& r) {
@@ -495,6 +522,8 @@ void read_render(const json& j, const std::string& file, RenderSettings& s)
         std::string error;
         if (!s.frames.empty() && !parse_frames(s.frames, frames, error))
             r.fail("render.frames", error);
+        if (r.has("pixel_filter"))
+            read_pixel_filter(r.at("pixel_filter"), file, s.pixel_filter);
     });
 }
 

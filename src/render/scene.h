@@ -14,6 +14,7 @@
 #include "homogeneous_medium.h"
 #include "keyframes.h"
 #include "lights/light.h"
+#include "pixel_filter.h"
 #include "transform.h"
 
 namespace gk {
@@ -67,6 +68,7 @@ struct RenderSettings {
     uint64_t seed    = 1;
     bool transparent = false; // "background": "transparent"
     std::string frames;       // a shot's frame range ("1-48"); "" for a still
+    PixelFilterDesc pixel_filter;
 };
 
 struct SceneDesc {

@@ -146,7 +146,10 @@ TEST_CASE("flattening the deep output reproduces the flat beauty")
     RenderOptions options{0, false, true, 8};
     Film film        = render(scene, options);
     std::string path = "test_deep_flatten.exr", error;
-    REQUIRE(write_deep_exr(film, path, OutputMetadata{"cloud", 16, 1, 0, false}, error));
+    OutputMetadata meta;
+    meta.scene = "cloud";
+    meta.spp   = 16;
+    REQUIRE(write_deep_exr(film, path, meta, error));
     OIIO::ImageBuf deep(path);
     REQUIRE(deep.read(0, 0, true));
     REQUIRE(deep.deep());
