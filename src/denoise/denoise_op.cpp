@@ -351,17 +351,18 @@ struct Inputs {
 std::vector<float> read_repaired(const ImageBuf& in, const ROI& roi,
                                  const std::vector<int>& channels,
                                  const std::string& file_layer,
-                                 const DenoiseParams& params, const std::string& label)
+                                 const std::function<void(const std::string&)>& warn,
+                                 const std::string& label)
 {
     std::vector<float> data = read_channels(in, roi, channels);
     if (channels.size() != 3) return data;
     NonFiniteReport bad =
         repair_nonfinite(data.data(), roi.width(), roi.height(), roi.xbegin, roi.ybegin);
-    if (bad.count && params.warn)
-        params.warn(format("{}: {} non-finite pixel(s) in layer '{}' (first at x={}, "
-                           "y={}); each replaced by the mean of its finite 3x3 "
-                           "neighbours (0 if none) before filtering",
-                           label, bad.count, file_layer, bad.first_x, bad.first_y));
+    if (bad.count && warn)
+        warn(format("{}: {} non-finite pixel(s) in layer '{}' (first at x={}, "
+                    "y={}); each replaced by the mean of its finite 3x3 "
+                    "neighbours (0 if none) before filtering",
+                    label, bad.count, file_layer, bad.first_x, bad.first_y));
     return data;
 }
 
@@ -405,11 +406,12 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
     out.width  = roi.width();
     out.height = roi.height();
     out.color =
-        read_repaired(in, roi, channels.color, params.layers.color, params, label);
+        read_repaired(in, roi, channels.color, params.layers.color, params.warn, label);
     for (const auto& [name, idx] : channels.layers) {
         if (name == "indirect_lab") continue; // made from "indirect" below
         const std::string file_layer = params.layers.file_layer(name);
-        std::vector<float> data = read_repaired(in, roi, idx, file_layer, params, label);
+        std::vector<float> data =
+            read_repaired(in, roi, idx, file_layer, params.warn, label);
         if (name == "mask") {
             if (std::string problem =
                     check_mask(data, file_layer, own_layer(params, "mask"));
@@ -444,7 +446,7 @@ PixelBox mask_bounds(const std::vector<float>& mask, int width, int height,
 }
 
 /// Runs `plugin` on `inputs`, for the pixels of `region`. A filter of Lab
-/// gets the indirect light in Lab and its result is brought back to linear;
+/// reads "indirect_lab" (to_lab) and its result is brought back to linear;
 /// the result is, per light layer it filtered ("direct", "indirect"), that
 /// layer in linear RGB, zero where the plugin left it.
 bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
@@ -456,14 +458,6 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
     layers.region = region;
-    std::vector<float> lab;
-    if (plugin.reads("indirect_lab")) {
-        lab = inputs.at("indirect");
-        if (!rgb_to_lab(*params.color, space, xyz_space, lab.data(), inputs.width,
-                        inputs.height, error))
-            return false;
-        layers.inputs["indirect_lab"] = lab.data();
-    }
     for (const auto& [name, data] : inputs.layers)
         layers.inputs[name] = data.data();
     for (const gkd_layer_desc& l : plugin.outputs()) {
@@ -655,6 +649,53 @@ void filter_regions(const FilterSetup& filters, const Inputs& inputs, PixelBox& 
     }
 }
 
+bool read_by_a_filter(const FilterSetup& filters, const std::string& layer)
+{
+    return filters.chosen->reads(layer) ||
+           (filters.bilateral && filters.bilateral->reads(layer));
+}
+
+/// "indirect_lab" for the filters of Lab, once for both: converted in place
+/// unless a filter also reads the linear "indirect".
+bool to_lab(const FilterSetup& filters, const DenoiseParams& params,
+            const std::string& space, const std::string& xyz_space, Inputs& inputs,
+            std::string& error)
+{
+    if (!read_by_a_filter(filters, "indirect_lab")) return true;
+    auto linear = inputs.layers.find("indirect");
+    if (linear == inputs.layers.end()) {
+        error =
+            "a filter of Lab was given no indirect layer"; // locate_layers requires it
+        return false;
+    }
+    std::vector<float> lab;
+    if (read_by_a_filter(filters, "indirect")) {
+        lab = linear->second;
+    } else {
+        lab = std::move(linear->second);
+        inputs.layers.erase(linear);
+    }
+    if (!rgb_to_lab(*params.color, space, xyz_space, lab.data(), inputs.width,
+                    inputs.height, error))
+        return false;
+    inputs.layers["indirect_lab"] = std::move(lab);
+    return true;
+}
+
+/// Lets go of what no filter reads: the colour and the light layers were
+/// checked on reading and are read again by assemble (light_before), and at
+/// 4K each is 200 MB that the filters would otherwise hold for nothing. The
+/// mask stays for the blend.
+void release_unread_layers(const FilterSetup& filters, Inputs& inputs)
+{
+    std::vector<float>().swap(inputs.color);
+    for (auto it = inputs.layers.begin(); it != inputs.layers.end();)
+        if (it->first != "mask" && !read_by_a_filter(filters, it->first))
+            it = inputs.layers.erase(it);
+        else
+            ++it;
+}
+
 /// The chosen filter where it applies and, for the paper's filters, the
 /// bilateral elsewhere (filter_regions), blended by the mask: the filtered
 /// light layers, by name.
@@ -733,13 +774,22 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
         write_channels(out, roi, denoised[k], filtered.at(light).data());
     }
     // colour - light + filtered light: what the light layers do not hold
-    // (the background, surfaces, emission) is kept as it was.
-    std::vector<float> beauty = inputs.color;
+    // (the background, surfaces, emission) is kept as it was. Layers that
+    // release_unread_layers let go of are read again, repaired as before
+    // (which was reported then).
+    auto read_again = [&](const std::vector<int>& layer_channels) {
+        return read_repaired(in, roi, layer_channels, "", {}, "");
+    };
+    std::vector<float> beauty =
+        inputs.color.empty() ? read_again(channels.color) : inputs.color;
     for (const std::string& light : filtered_lights) {
-        const std::vector<float>& before = inputs.at(light);
+        const std::vector<float>* kept = inputs.find(light);
+        const std::vector<float> before =
+            kept ? std::vector<float>() : read_again(channels.layers.at(light));
+        const std::vector<float>& linear = kept ? *kept : before;
         const std::vector<float>& after  = filtered.at(light);
         for (size_t i = 0; i < beauty.size(); ++i)
-            beauty[i] += after[i] - before[i];
+            beauty[i] += after[i] - linear[i];
     }
     write_channels(out, roi, channels.color, beauty.data());
     return true;
@@ -907,6 +957,9 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     if (filters.temporal &&
         !average_over_window(filters, spec, roi, params, inputs, error))
         return fail_plain(error);
+    if (!to_lab(filters, params, space, xyz_space, inputs, error))
+        return fail_plain(error);
+    release_unread_layers(filters, inputs);
     progress.advance(5);
     std::map<std::string, std::vector<float>> filtered;
     if (!filter_frame(filters, inputs, params, space, xyz_space, nthreads, progress,
