@@ -39,7 +39,7 @@ GKDENOISE = os.path.join(ROOT, "build", "bin", "gkdenoise")
 FILTERS = ["volume", "gradient", "trilateral", "extbilateral", "bilateral"]
 
 
-def build_scene(width, height):
+def build_scene(width, height, pixel_filter=("BOX", 1.0)):
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     scene.render.engine = "CYCLES"
@@ -47,8 +47,7 @@ def build_scene(width, height):
     scene.render.resolution_x, scene.render.resolution_y = width, height
     scene.render.resolution_percentage = 100
     scene.render.film_transparent = True
-    scene.cycles.pixel_filter_type = "BOX"
-    scene.cycles.filter_width = 1.0
+    scene.cycles.pixel_filter_type, scene.cycles.filter_width = pixel_filter
     scene.cycles.volume_bounces = 64
     scene.cycles.max_bounces = 64
     scene.cycles.transparent_max_bounces = 64
@@ -175,14 +174,22 @@ def alignment(mask, alpha, max_shift=2):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small and few samples")
+    parser.add_argument("--pixel-filter", default="BOX:1",
+                        help="Cycles' pixel filter TYPE:WIDTH (BOX, GAUSSIAN, "
+                        "BLACKMAN_HARRIS; Cycles' default is BLACKMAN_HARRIS:1.5); the "
+                        "exporter carries it over to gkrender")
     args = parser.parse_args()
+    filter_type, filter_width = args.pixel_filter.split(":")
+    pixel_filter = (filter_type, float(filter_width))
     width, height = (96, 72) if args.quick else (240, 180)
     spps = [16] if args.quick else [16, 64]
     ref_spp = 256 if args.quick else 2048
     out = os.path.join(ROOT, "out", "interop")
+    if pixel_filter != ("BOX", 1.0):
+        out = os.path.join(out, f"{filter_type.lower()}_{filter_width}")
     os.makedirs(out, exist_ok=True)
 
-    scene = build_scene(width, height)
+    scene = build_scene(width, height, pixel_filter)
     scene_json = os.path.join(out, "cloud_from_blender.json")
     with open(scene_json, "w") as f:
         json.dump(export_scene.export_scene(scene), f, indent=2)
@@ -200,6 +207,22 @@ def main():
     mad, best = alignment(mask, alpha)
     results["alignment"] = {"mean_abs_mask_minus_alpha": mad, "best_shift": best,
                             "centroid_offset_px": centroid_offset(mask, alpha)}
+    if pixel_filter != ("BOX", 1.0):
+        # The same guides with gkrender's default 1-pixel box: what carrying
+        # the pixel filter over buys.
+        with open(scene_json) as f:
+            boxed = json.load(f)
+        boxed["render"]["pixel_filter"] = {"type": "box", "width": 1.0}
+        boxed_json = os.path.join(out, "cloud_from_blender_box.json")
+        with open(boxed_json, "w") as f:
+            json.dump(boxed, f, indent=2)
+        boxed_guides = os.path.join(out, "guides_box.exr")
+        run([GKRENDER, "--scene", boxed_json, "--guides-only", "--layer-prefix",
+             "ViewLayer", "--spp", "16", "-q", "-o", boxed_guides])
+        box_mask = read_layer(boxed_guides, "ViewLayer.mask", "Y")[..., 0]
+        box_mad, box_best = alignment(box_mask, alpha)
+        results["alignment, guides with a 1-pixel box instead"] = {
+            "mean_abs_mask_minus_alpha": box_mad, "best_shift": box_best}
     # An independent renderer: gkrender's own render of the exported scene,
     # its alpha (1 - transmittance, as Cycles') and its colour.
     own = os.path.join(out, "gkrender_ref.exr")
