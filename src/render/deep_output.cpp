@@ -1,6 +1,7 @@
 // Deep scanline output through the OpenEXR deep API (OIIO 2.4 can write deep
 // EXR too, but its DeepData copies every sample once more; here the film's
-// samples are laid out once, per channel, and handed to OpenEXR by pointer).
+// samples are laid out per channel a band of rows at a time, and handed to
+// OpenEXR by pointer).
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfDeepFrameBuffer.h>
 #include <OpenEXR/ImfDeepScanLineOutputFile.h>
@@ -11,6 +12,8 @@
 #include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <functional>
 #include <stdexcept>
 
@@ -86,6 +89,64 @@ Imf::Header deep_header(const Film& film, const OutputMetadata& meta,
     return header;
 }
 
+/// Rows written at a time: the planar copy OpenEXR reads is made one band at
+/// a time, so the writer adds a band's worth of memory to the film's deep
+/// samples, not a second copy of all of them.
+constexpr int kBandRows = 64;
+
+/// One band of rows as DeepFrameBuffer wants it: per channel, the band's
+/// samples in one planar array and a pointer per pixel into it.
+struct DeepBand {
+    std::vector<unsigned int> counts;
+    std::vector<std::vector<float>> values;
+    std::vector<std::vector<float*>> pointers;
+
+    void fill(const Film& film, const std::vector<DeepChannel>& channels, int y0,
+              int rows)
+    {
+        const size_t first = film.index(0, y0), npixels = size_t(rows) * film.width;
+        counts.resize(npixels);
+        size_t total = 0;
+        for (size_t p = 0; p < npixels; ++p) {
+            counts[p] = unsigned(film.deep[first + p].size());
+            total += counts[p];
+        }
+        values.resize(channels.size());
+        pointers.resize(channels.size());
+        for (size_t c = 0; c < channels.size(); ++c) {
+            values[c].resize(total);
+            pointers[c].resize(npixels);
+            float* next = values[c].data();
+            for (size_t p = 0; p < npixels; ++p) {
+                pointers[c][p] = next;
+                for (const DeepSample& sample : film.deep[first + p])
+                    *next++ = channels[c].value(sample);
+            }
+        }
+    }
+
+    /// Slices whose pixel (x, y) of the whole image is this band's pixel
+    /// (x, y - y0): OpenEXR indexes a slice from its base by absolute row.
+    Imf::DeepFrameBuffer frame_buffer(const std::vector<DeepChannel>& channels, int width,
+                                      int y0)
+    {
+        auto based = [&](void* band_start, size_t pixel_bytes) {
+            return reinterpret_cast<char*>(reinterpret_cast<uintptr_t>(band_start) -
+                                           uintptr_t(y0) * width * pixel_bytes);
+        };
+        Imf::DeepFrameBuffer frame;
+        frame.insertSampleCountSlice(
+            Imf::Slice(Imf::UINT, based(counts.data(), sizeof(unsigned int)),
+                       sizeof(unsigned int), sizeof(unsigned int) * width));
+        for (size_t c = 0; c < channels.size(); ++c)
+            frame.insert(
+                channels[c].name,
+                Imf::DeepSlice(Imf::FLOAT, based(pointers[c].data(), sizeof(float*)),
+                               sizeof(float*), sizeof(float*) * width, sizeof(float)));
+        return frame;
+    }
+};
+
 } // namespace
 
 bool write_deep_exr(const Film& film, const std::string& path, const OutputMetadata& meta,
@@ -96,40 +157,15 @@ bool write_deep_exr(const Film& film, const std::string& path, const OutputMetad
         return false;
     }
     const std::vector<DeepChannel> channels = deep_channels();
-    const size_t num_channels               = channels.size();
-    const size_t npixels                    = film.pixels();
-    std::vector<unsigned int> counts(npixels);
-    std::vector<size_t> offsets(npixels);
-    size_t total = 0;
-    for (size_t p = 0; p < npixels; ++p) {
-        offsets[p] = total;
-        counts[p]  = unsigned(film.deep[p].size());
-        total += counts[p];
-    }
-    // Planar per-channel sample storage, and per-pixel pointers into it, as
-    // DeepSlice wants them.
-    std::vector<std::vector<float>> values(num_channels, std::vector<float>(total));
-    std::vector<std::vector<float*>> pointers(num_channels, std::vector<float*>(npixels));
-    for (size_t c = 0; c < num_channels; ++c)
-        for (size_t p = 0; p < npixels; ++p) {
-            pointers[c][p] = values[c].data() + offsets[p];
-            for (size_t s = 0; s < counts[p]; ++s)
-                pointers[c][p][s] = channels[c].value(film.deep[p][s]);
-        }
-
     try {
         Imf::DeepScanLineOutputFile file(path.c_str(), deep_header(film, meta, channels));
-        Imf::DeepFrameBuffer frame;
-        frame.insertSampleCountSlice(
-            Imf::Slice(Imf::UINT, reinterpret_cast<char*>(counts.data()),
-                       sizeof(unsigned int), sizeof(unsigned int) * film.width));
-        for (size_t c = 0; c < num_channels; ++c)
-            frame.insert(channels[c].name,
-                         Imf::DeepSlice(
-                             Imf::FLOAT, reinterpret_cast<char*>(pointers[c].data()),
-                             sizeof(float*), sizeof(float*) * film.width, sizeof(float)));
-        file.setFrameBuffer(frame);
-        file.writePixels(film.height);
+        DeepBand band;
+        for (int y0 = 0; y0 < film.height; y0 += kBandRows) {
+            const int rows = std::min(kBandRows, film.height - y0);
+            band.fill(film, channels, y0, rows);
+            file.setFrameBuffer(band.frame_buffer(channels, film.width, y0));
+            file.writePixels(rows);
+        }
     } catch (const std::exception& e) {
         error = e.what();
         return false;

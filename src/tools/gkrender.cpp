@@ -401,7 +401,10 @@ void check_memory(const SceneDesc& desc, const Options& o)
     const int bins      = o.deep_output.empty() ? 0 : o.deep_bins;
     double bytes        = pixels * double(channels) * sizeof(float) * 2 +
                    pixels * double(sample_sums_bytes_per_pixel(bins));
-    if (bins > 0) bytes += pixels * bins * 48.0 * 2;
+    // The film's deep samples; the writer copies one band of rows at a time.
+    if (bins > 0)
+        bytes += pixels * (bins * double(sizeof(DeepSample)) +
+                           double(sizeof(std::vector<DeepSample>)));
     const double physical =
         double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
     if (physical > 0 && bytes > physical)
