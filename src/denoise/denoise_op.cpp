@@ -663,9 +663,8 @@ bool to_lab(const FilterSetup& filters, const DenoiseParams& params,
 {
     if (!read_by_a_filter(filters, "indirect_lab")) return true;
     auto linear = inputs.layers.find("indirect");
-    if (linear == inputs.layers.end()) {
-        error =
-            "a filter of Lab was given no indirect layer"; // locate_layers requires it
+    if (linear == inputs.layers.end()) { // locate_layers requires it
+        error = "a filter of Lab was given no indirect layer";
         return false;
     }
     std::vector<float> lab;
@@ -683,7 +682,7 @@ bool to_lab(const FilterSetup& filters, const DenoiseParams& params,
 }
 
 /// Lets go of what no filter reads: the colour and the light layers were
-/// checked on reading and are read again by assemble (light_before), and at
+/// checked on reading and are read again by assemble, and at
 /// 4K each is 200 MB that the filters would otherwise hold for nothing. The
 /// mask stays for the blend.
 void release_unread_layers(const FilterSetup& filters, Inputs& inputs)
@@ -774,14 +773,14 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
         write_channels(out, roi, denoised[k], filtered.at(light).data());
     }
     // colour - light + filtered light: what the light layers do not hold
-    // (the background, surfaces, emission) is kept as it was. Layers that
-    // release_unread_layers let go of are read again, repaired as before
-    // (which was reported then).
+    // (the background, surfaces, emission) is kept as it was. The colour,
+    // and the light layers no filter read, were let go of before the
+    // filters (release_unread_layers): read again, repaired as before (which
+    // was reported then).
     auto read_again = [&](const std::vector<int>& layer_channels) {
         return read_repaired(in, roi, layer_channels, "", {}, "");
     };
-    std::vector<float> beauty =
-        inputs.color.empty() ? read_again(channels.color) : inputs.color;
+    std::vector<float> beauty = read_again(channels.color);
     for (const std::string& light : filtered_lights) {
         const std::vector<float>* kept = inputs.find(light);
         const std::vector<float> before =

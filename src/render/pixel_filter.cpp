@@ -29,7 +29,7 @@ const char* pixel_filter_name(PixelFilterType type)
     return "?";
 }
 
-double PixelFilter::radius(const PixelFilterDesc& desc)
+double PixelFilter::radius_of(const PixelFilterDesc& desc)
 {
     switch (desc.type) {
     case PixelFilterType::box:
@@ -45,7 +45,7 @@ double PixelFilter::radius(const PixelFilterDesc& desc)
 double PixelFilter::weight(const PixelFilterDesc& desc, double x)
 {
     const double w = desc.width;
-    if (!(std::abs(x) <= radius(desc))) return 0;
+    if (!(std::abs(x) <= radius_of(desc))) return 0;
     switch (desc.type) {
     case PixelFilterType::box:
         return 1;
@@ -61,12 +61,12 @@ double PixelFilter::weight(const PixelFilterDesc& desc, double x)
 }
 
 PixelFilter::PixelFilter(const PixelFilterDesc& desc)
-    : desc_(desc), radius_(float(radius(desc)))
+    : desc_(desc), radius_(float(radius_of(desc)))
 {
     if (desc.type == PixelFilterType::box) return;
     // Simpson's rule on each interval; the filters are smooth.
     std::vector<double> cdf(kTableSize + 1, 0.0);
-    const double r = radius(desc), step = 2 * r / kTableSize;
+    const double r = radius_of(desc), step = 2 * r / kTableSize;
     for (int i = 0; i < kTableSize; ++i) {
         const double x0 = -r + step * i;
         cdf[i + 1]      = cdf[i] + step / 6 *

@@ -43,7 +43,7 @@ public:
     /// The filter's weight at `x` pixels from the pixel's centre (not
     /// normalised; 0 outside the support).
     static double weight(const PixelFilterDesc& desc, double x);
-    static double radius(const PixelFilterDesc& desc);
+    static double radius_of(const PixelFilterDesc& desc);
 
 private:
     PixelFilterDesc desc_;
