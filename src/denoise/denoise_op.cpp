@@ -346,16 +346,14 @@ struct Inputs {
     }
 };
 
-/// Reads `channels`; a colour or vector layer has its non-finite pixels
-/// repaired, with a warning naming `file_layer`.
-std::vector<float> read_repaired(const ImageBuf& in, const ROI& roi,
-                                 const std::vector<int>& channels,
-                                 const std::string& file_layer,
-                                 const std::function<void(const std::string&)>& warn,
-                                 const std::string& label)
+/// A colour or vector layer (3 channels) read over `roi` has its non-finite
+/// pixels repaired, with a warning naming `file_layer`.
+void repair_layer(std::vector<float>& data, size_t channels, const ROI& roi,
+                  const std::string& file_layer,
+                  const std::function<void(const std::string&)>& warn,
+                  const std::string& label)
 {
-    std::vector<float> data = read_channels(in, roi, channels);
-    if (channels.size() != 3) return data;
+    if (channels != 3) return;
     NonFiniteReport bad =
         repair_nonfinite(data.data(), roi.width(), roi.height(), roi.xbegin, roi.ybegin);
     if (bad.count && warn)
@@ -363,7 +361,6 @@ std::vector<float> read_repaired(const ImageBuf& in, const ROI& roi,
                     "y={}); each replaced by the mean of its finite 3x3 "
                     "neighbours (0 if none) before filtering",
                     label, bad.count, file_layer, bad.first_x, bad.first_y));
-    return data;
 }
 
 /// Whether `role` is gkrender's own layer, which is what its name says by
@@ -405,13 +402,23 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
 {
     out.width  = roi.width();
     out.height = roi.height();
-    out.color =
-        read_repaired(in, roi, channels.color, params.layers.color, params.warn, label);
-    for (const auto& [name, idx] : channels.layers) {
-        if (name == "indirect_lab") continue; // made from "indirect" below
+    // One pass over the frame for every layer: a frame of 49 channels
+    // streamed once per layer cost a sixth of a 2K --denoise.
+    std::vector<std::string> names;
+    std::vector<std::vector<int>> sets = {channels.color};
+    for (const auto& [name, idx] : channels.layers)
+        if (name != "indirect_lab") { // made from "indirect" (to_lab)
+            names.push_back(name);
+            sets.push_back(idx);
+        }
+    std::vector<std::vector<float>> read = read_channel_sets(in, roi, sets);
+    out.color                            = std::move(read[0]);
+    repair_layer(out.color, sets[0].size(), roi, params.layers.color, params.warn, label);
+    for (size_t i = 0; i < names.size(); ++i) {
+        const std::string& name      = names[i];
         const std::string file_layer = params.layers.file_layer(name);
-        std::vector<float> data =
-            read_repaired(in, roi, idx, file_layer, params.warn, label);
+        std::vector<float> data      = std::move(read[i + 1]);
+        repair_layer(data, sets[i + 1].size(), roi, file_layer, params.warn, label);
         if (name == "mask") {
             if (std::string problem =
                     check_mask(data, file_layer, own_layer(params, "mask"));
@@ -777,15 +784,17 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
     // and the light layers no filter read, were let go of before the
     // filters (release_unread_layers): read again, repaired as before (which
     // was reported then).
-    auto read_again = [&](const std::vector<int>& layer_channels) {
-        return read_repaired(in, roi, layer_channels, "", {}, "");
-    };
-    std::vector<float> beauty = read_again(channels.color);
+    std::vector<std::vector<int>> sets = {channels.color};
+    for (const std::string& light : filtered_lights)
+        if (!inputs.find(light)) sets.push_back(channels.layers.at(light));
+    std::vector<std::vector<float>> again = read_channel_sets(in, roi, sets);
+    for (size_t i = 0; i < sets.size(); ++i)
+        repair_layer(again[i], sets[i].size(), roi, "", {}, "");
+    std::vector<float>& beauty = again[0];
+    size_t next_read           = 1;
     for (const std::string& light : filtered_lights) {
-        const std::vector<float>* kept = inputs.find(light);
-        const std::vector<float> before =
-            kept ? std::vector<float>() : read_again(channels.layers.at(light));
-        const std::vector<float>& linear = kept ? *kept : before;
+        const std::vector<float>* kept   = inputs.find(light);
+        const std::vector<float>& linear = kept ? *kept : again[next_read++];
         const std::vector<float>& after  = filtered.at(light);
         for (size_t i = 0; i < beauty.size(); ++i)
             beauty[i] += after[i] - linear[i];

@@ -101,6 +101,36 @@ std::vector<float> read_channels(const ImageBuf& buf, ROI roi,
     return data;
 }
 
+std::vector<std::vector<float>>
+read_channel_sets(const ImageBuf& buf, ROI roi, const std::vector<std::vector<int>>& sets)
+{
+    std::vector<std::vector<float>> data;
+    float* pixels = float_pixels(buf);
+    if (!pixels || !buf.roi().contains(roi)) {
+        for (const std::vector<int>& channels : sets)
+            data.push_back(read_channels(buf, roi, channels));
+        return data;
+    }
+    for (const std::vector<int>& channels : sets)
+        data.emplace_back(size_t(roi.npixels()) * channels.size());
+    const ImageSpec& spec = buf.spec();
+    const size_t nc = size_t(spec.nchannels), width = size_t(roi.width());
+    parallel_for(roi.ybegin, roi.yend, [&](int64_t y) {
+        const float* row =
+            pixels +
+            (size_t(y - spec.y) * size_t(spec.width) + size_t(roi.xbegin - spec.x)) * nc;
+        const size_t first = size_t(y - roi.ybegin) * width;
+        for (size_t x = 0; x < width; ++x)
+            for (size_t s = 0; s < sets.size(); ++s) {
+                const size_t n = sets[s].size();
+                float* out     = data[s].data() + (first + x) * n;
+                for (size_t k = 0; k < n; ++k)
+                    out[k] = row[x * nc + size_t(sets[s][k])];
+            }
+    });
+    return data;
+}
+
 void write_channels(ImageBuf& buf, ROI roi, const std::vector<int>& channels,
                     const float* data)
 {

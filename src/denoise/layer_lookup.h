@@ -36,6 +36,11 @@ std::vector<float> read_channels(const OIIO::ImageBuf& buf, OIIO::ROI roi,
                                  const std::vector<int>& channels);
 
 /// Writes interleaved `data` into `channels` of `buf` over `roi`.
+/// read_channels of several sets of channels in one pass over the rows: a
+/// frame of many channels is streamed from memory once, not once a set.
+std::vector<std::vector<float>>
+read_channel_sets(const OIIO::ImageBuf& buf, OIIO::ROI roi,
+                  const std::vector<std::vector<int>>& sets);
 void write_channels(OIIO::ImageBuf& buf, OIIO::ROI roi, const std::vector<int>& channels,
                     const float* data);
 
