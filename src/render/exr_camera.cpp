@@ -1,5 +1,6 @@
 #include "exr_camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <OpenImageIO/strutil.h>
@@ -39,7 +40,8 @@ V3d to_double(const Vec3& v)
 bool find_matrix(const ImageSpec& spec, const char* name, const std::string& file,
                  M44d& m)
 {
-    const OIIO::ParamValue* p = spec.find_attribute(name, OIIO::TypeUnknown, false);
+    // Case-sensitive: OIIO names V-Ray's cameraTransform "worldtocamera".
+    const OIIO::ParamValue* p = spec.find_attribute(name, OIIO::TypeUnknown, true);
     if (!p) return false;
     const TypeDesc type  = p->type();
     const bool is_float  = type == OIIO::TypeMatrix44,
@@ -134,7 +136,9 @@ void field_of_view(const Pose& pose, const M44d& world_to_ndc, int width,
         fail("flips or collapses the image");
     // The frame's corners at two depths must land on NDC's corners: this
     // refuses orthographic, shifted and skewed projections.
-    const double tolerance = 0.05 / width; // a twentieth of a pixel
+    // A twentieth of a pixel, plus what float matrices lose in a long lens
+    // (their NDC scale is 1 / tan).
+    const double tolerance = 0.05 / width + 1e-6 / std::min(tan_w, tan_h);
     for (double z : {depth, 3 * depth})
         for (double u : {-1.0, 1.0})
             for (double v : {-1.0, 1.0}) {
@@ -176,9 +180,8 @@ CameraDesc camera_from_exr_header(const ImageSpec& spec, const std::string& file
         if (!find_matrix(spec, name, file, *m))
             throw SceneError(format(
                 "'{}' has no {} in its header, so it carries no camera: gkrender reads "
-                "OpenEXR's standard {} and {}, which Arnold, RenderMan, Karma and "
-                "gkrender write. Blender writes neither: export its camera with "
-                "scripts/blender/export_scene.py",
+                "OpenEXR's standard {} and {}, which gkrender writes. Blender writes "
+                "neither: export its camera with scripts/blender/export_scene.py",
                 file, name, kWorldToCamera, kWorldToNdc));
     const int width = spec.full_width, height = spec.full_height;
     if (spec.x != spec.full_x || spec.y != spec.full_y || spec.width != width ||

@@ -1,7 +1,10 @@
 // A camera in OpenEXR's standard header attributes worldToCamera and
-// worldToNDC (ImfStandardAttributes.h), which Arnold, RenderMan and Karma
-// write and gkrender writes too. Reading them gives gkrender the camera of
-// another renderer's frame (gkrender --camera-from), with no exporter.
+// worldToNDC (ImfStandardAttributes.h), which gkrender writes and production
+// renderers write too. Reading them gives gkrender the camera of another
+// renderer's frame (gkrender --camera-from), with no exporter. Not every
+// renderer keeps OpenEXR's NDC (a Houdini Mantra header quoted in a public
+// issue thread holds clip space, -1..1, w = -z): such a file is refused, not
+// misread.
 //
 // The conventions are OpenEXR's (and RenderMan's). Matrices act on row
 // vectors, p' = p * M, as Imath stores them. Camera space is left-handed:

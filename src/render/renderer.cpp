@@ -133,7 +133,13 @@ std::vector<DeepSample> make_deep_samples(const PixelAccumulator& acc, int spp,
                                           const DepthRange& range,
                                           bool visible_background)
 {
+    // Exactly as many as there will be: the film keeps the capacity, and
+    // gkrender's memory estimate counts samples, not doublings.
+    size_t count = visible_background && acc.background.count > 0;
+    for (const auto& b : acc.bins)
+        count += b.count > 0;
     std::vector<DeepSample> out;
+    out.reserve(count);
     int remaining    = spp;
     float bin_length = (range.far - range.near) / float(acc.bins.size());
     for (size_t k = 0; k < acc.bins.size(); ++k) {

@@ -138,8 +138,9 @@ std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
           {"--camera-from FILE.exr",
            "take the camera (pose, field of view, resolution) from another renderer's "
            "frame, from OpenEXR's standard worldToCamera and worldToNDC header "
-           "attributes (Arnold, RenderMan, Karma and gkrender write them). With a frame "
-           "wildcard, each frame of a shot takes its own file's camera",
+           "attributes (gkrender writes them; a file that uses another convention is "
+           "refused). With a frame wildcard, each frame of a shot takes its own file's "
+           "camera",
            text(o.camera_from)},
           {"--res WxH", "image size (overrides the scene)",
            [&o](const std::vector<std::string>& v) {
@@ -401,9 +402,10 @@ void check_memory(const SceneDesc& desc, const Options& o)
     const int bins      = o.deep_output.empty() ? 0 : o.deep_bins;
     double bytes        = pixels * double(channels) * sizeof(float) * 2 +
                    pixels * double(sample_sums_bytes_per_pixel(bins));
-    // The film's deep samples; the writer copies one band of rows at a time.
+    // The film's deep samples, at most one per bin and one for the visible
+    // background; the writer copies one band of rows at a time.
     if (bins > 0)
-        bytes += pixels * (bins * double(sizeof(DeepSample)) +
+        bytes += pixels * ((bins + 1) * double(sizeof(DeepSample)) +
                            double(sizeof(std::vector<DeepSample>)));
     const double physical =
         double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));

@@ -132,6 +132,15 @@ TEST_CASE("a camera survives a real EXR file, and double matrices are read")
     CHECK(from_file.target == from_spec.target);
     CHECK(from_file.fov_degrees == from_spec.fov_degrees);
 
+    // OIIO reads V-Ray's cameraTransform, a camera-to-world matrix, as
+    // "worldtocamera": it is not OpenEXR's worldToCamera.
+    OIIO::ImageSpec vray(desc.width, desc.height, 3, OIIO::TypeFloat);
+    set_matrix(vray, "worldtocamera",
+               M44f(2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 1, 2, 3, 1));
+    set_matrix(vray, "worldToNDC",
+               exr_camera_matrices(PerspectiveCamera(desc)).world_to_ndc);
+    CHECK_THAT(refusal(vray), Catch::Contains("has no worldToCamera"));
+
     // Some writers store m44d: the same camera.
     const ExrCameraMatrices m = exr_camera_matrices(PerspectiveCamera(desc));
     OIIO::ImageSpec doubles(desc.width, desc.height, 3, OIIO::TypeFloat);
