@@ -84,35 +84,29 @@ void for_each_channel_value(const ImageBuf& buf, float* pixels, const ROI& roi,
 std::vector<float> read_channels(const ImageBuf& buf, ROI roi,
                                  const std::vector<int>& channels)
 {
-    const int n = int(channels.size());
-    std::vector<float> data(size_t(roi.npixels()) * n);
-    if (float* pixels = float_pixels(buf); pixels && buf.roi().contains(roi)) {
-        for_each_channel_value(buf, pixels, roi, channels, data.data(),
-                               [](float file, float& packed) { packed = file; });
-        return data;
-    }
-    for (int k = 0; k < n; ++k) {
-        ROI one     = roi;
-        one.chbegin = channels[k];
-        one.chend   = channels[k] + 1;
-        buf.get_pixels(one, TypeFloat, data.data() + k, n * sizeof(float),
-                       n * sizeof(float) * roi.width());
-    }
-    return data;
+    return std::move(read_channel_sets(buf, roi, {channels}).front());
 }
 
 std::vector<std::vector<float>>
 read_channel_sets(const ImageBuf& buf, ROI roi, const std::vector<std::vector<int>>& sets)
 {
     std::vector<std::vector<float>> data;
-    float* pixels = float_pixels(buf);
-    if (!pixels || !buf.roi().contains(roi)) {
-        for (const std::vector<int>& channels : sets)
-            data.push_back(read_channels(buf, roi, channels));
-        return data;
-    }
     for (const std::vector<int>& channels : sets)
         data.emplace_back(size_t(roi.npixels()) * channels.size());
+    float* pixels = float_pixels(buf);
+    if (!pixels || !buf.roi().contains(roi)) {
+        for (size_t s = 0; s < sets.size(); ++s) {
+            const int n = int(sets[s].size());
+            for (int k = 0; k < n; ++k) {
+                ROI one     = roi;
+                one.chbegin = sets[s][k];
+                one.chend   = sets[s][k] + 1;
+                buf.get_pixels(one, TypeFloat, data[s].data() + k, n * sizeof(float),
+                               n * sizeof(float) * roi.width());
+            }
+        }
+        return data;
+    }
     const ImageSpec& spec = buf.spec();
     const size_t nc = size_t(spec.nchannels), width = size_t(roi.width());
     parallel_for(roi.ybegin, roi.yend, [&](int64_t y) {
