@@ -2,7 +2,6 @@
 
 #include <cstdio>
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
@@ -15,6 +14,7 @@
 #include "common/atomic_output.h"
 #include "common/frames.h"
 #include "common/image_check.h"
+#include "common/peak_memory.h"
 #include "common/spelling.h"
 
 namespace gk::cli {
@@ -485,12 +485,8 @@ int Session::run_all()
         ImageCache::create(/*shared=*/true)->invalidate_all(/*force=*/true);
     }
     if (options.runstats) {
-        // The true peak (ru_maxrss, kB on Linux); Sysutil::memory_used is the
-        // resident memory now, which was labelled the peak before.
-        struct rusage usage {};
-        getrusage(RUSAGE_SELF, &usage);
         std::fprintf(stderr, "gkdenoise: %.3fs, peak memory %.1f MB\n", timer(),
-                     double(usage.ru_maxrss) / 1024.0);
+                     peak_resident_bytes() / (1024.0 * 1024.0));
     }
     return 0;
 }

@@ -22,10 +22,12 @@
 #include "common/frames.h"
 #include "common/image_check.h"
 #include "common/interrupt.h"
+#include "common/peak_memory.h"
 #include "common/spelling.h"
 #include "gk/version.h"
 #include "render/aov_output.h"
 #include "render/exr_camera.h"
+#include "render/memory_estimate.h"
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
 #include "render/vdb_file_check.h"
@@ -67,7 +69,7 @@ struct Options {
     int width = 0, height = 0, spp = 0, max_depth = 0, threads = 0, deep_bins = 16;
     long long seed   = -1;
     bool transparent = false, quiet = false, half = false, guides = true,
-         guides_only = false;
+         guides_only = false, runstats = false;
     std::string layer_prefix;
     std::string frames;      // --frames; "" = the scene's own range, or a still
     std::string camera_from; // --camera-from; may have a frame wildcard
@@ -203,7 +205,11 @@ std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
         {"Other",
          {{"--threads N", "worker threads (default: all cores)",
            integer("--threads", o.threads, 0, 4096)},
-          {"-q", "quiet: no progress bar, no summary", set(o.quiet, true)}}},
+          {"-q", "quiet: no progress bar, no summary", set(o.quiet, true)},
+          {"--runstats",
+           "at the end, the time taken and the peak memory, next to the estimate that "
+           "gkrender checks against the machine's memory before it starts",
+           set(o.runstats, true)}}},
     };
 }
 
@@ -389,34 +395,28 @@ void check_outputs(const std::vector<int>& frames, const Options& shot)
     if (frames.size() > 1) check_outputs(frame_options(shot, frames.back()));
 }
 
+/// One frame's memory, as render() and the writers will hold it.
+RenderMemory estimate_memory(const SceneDesc& desc, const Options& o)
+{
+    return estimate_render_memory(desc.camera.width, desc.camera.height, desc.render.spp,
+                                  o.deep_output.empty() ? 0 : o.deep_bins);
+}
+
 /// Refuses a render that cannot fit in memory, with the figure, before
-/// minutes of work end in std::bad_alloc: the film holds every layer, the
-/// writer a copy of it, the render the sums of each pixel's samples, and deep
-/// output about a sample per bin.
+/// minutes of work end in std::bad_alloc.
 void check_memory(const SceneDesc& desc, const Options& o)
 {
-    size_t channels = 0;
-    for (const AovLayer& layer : aov_layers())
-        channels += layer.channels.size();
-    const double pixels = double(desc.camera.width) * desc.camera.height;
-    const int bins      = o.deep_output.empty() ? 0 : o.deep_bins;
-    double bytes        = pixels * double(channels) * sizeof(float) * 2 +
-                   pixels * double(sample_sums_bytes_per_pixel(bins));
-    // The film's deep samples, at most one per bin and one for the visible
-    // background; the writer copies one band of rows at a time.
-    if (bins > 0)
-        bytes += pixels * ((bins + 1) * double(sizeof(DeepSample)) +
-                           double(sizeof(std::vector<DeepSample>)));
+    const RenderMemory m = estimate_memory(desc, o);
     const double physical =
         double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
-    if (physical > 0 && bytes > physical)
+    if (physical > 0 && m.peak() > physical)
         fail(Strutil::fmt::format(
-            "a {}x{} render needs about {:.1f} GB ({} float channels per pixel, held "
-            "twice while writing, and {} bytes of sample sums{}), and this machine has "
-            "{:.1f} GB: lower --res",
-            desc.camera.width, desc.camera.height, bytes / 1e9, channels,
-            sample_sums_bytes_per_pixel(bins),
-            o.deep_output.empty() ? "" : ", plus the deep samples", physical / 1e9));
+            "a {}x{} render needs about {:.1f} GB ({:.1f} GB of layers, {:.1f} GB of "
+            "sample sums, {:.1f} GB of deep samples and {:.1f} GB for writing), and this "
+            "machine has {:.1f} GB: lower --res{}",
+            desc.camera.width, desc.camera.height, m.peak() / 1e9, m.film / 1e9,
+            m.sample_sums / 1e9, m.deep_samples / 1e9, m.flat_copy / 1e9, physical / 1e9,
+            o.deep_output.empty() ? "" : " or --deep-bins"));
 }
 
 /// The flat file, the deep file and the preview land all or none.
@@ -590,6 +590,57 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame)
     return true;
 }
 
+/// --runstats: the measured peak beside the estimate check_memory used, so
+/// that the estimate can be checked (tests/cli/test_gkrender_memory.cpp).
+void print_runstats(const SceneDesc& desc, const Options& o, double seconds)
+{
+    const RenderMemory m  = estimate_memory(desc, o);
+    constexpr double kMiB = 1024.0 * 1024.0;
+    std::fprintf(stderr,
+                 "gkrender: %.3fs, peak memory %.1f MB, estimated %.1f MB a frame "
+                 "(layers %.1f, sample sums %.1f, deep samples %.1f, flat writer %.1f) "
+                 "besides the program and the medium\n",
+                 seconds, peak_resident_bytes() / kMiB, m.peak() / kMiB, m.film / kMiB,
+                 m.sample_sums / kMiB, m.deep_samples / kMiB, m.flat_copy / kMiB);
+}
+
+/// Every frame, or the still; the exit status.
+int render_all(const Options& o)
+{
+    const auto start              = std::chrono::steady_clock::now();
+    SceneDesc desc                = load_scene(o);
+    const std::vector<int> frames = frames_to_render(o, desc);
+    take_cameras_from_exr(desc, o, frames);
+    check_outputs(frames, o);
+    check_memory(desc, o);
+    check_sequence_files(desc, frames);
+    auto finished = [&](int status) {
+        if (o.runstats)
+            print_runstats(
+                desc, o,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+                    .count());
+        return status;
+    };
+    if (frames.empty()) {
+        if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
+        if (!o.output.empty() && !render_frame(o, desc, -1))
+            return finished(kInterrupted);
+        return finished(0);
+    }
+    for (int frame : frames) {
+        const Options f = frame_options(o, frame);
+        if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
+        if (!f.output.empty() && !render_frame(f, desc, frame)) {
+            if (frame != frames.back())
+                std::fprintf(stderr, "gkrender: the frames after %d were not rendered\n",
+                             frame);
+            return finished(kInterrupted);
+        }
+    }
+    return finished(0);
+}
+
 } // namespace
 
 int main(int argc, char** argv)
@@ -605,32 +656,10 @@ int main(int argc, char** argv)
         OIIO::attribute("exr_threads", o.threads);
     }
     try {
-        SceneDesc desc                = load_scene(o);
-        const std::vector<int> frames = frames_to_render(o, desc);
-        take_cameras_from_exr(desc, o, frames);
-        check_outputs(frames, o);
-        check_memory(desc, o);
-        check_sequence_files(desc, frames);
-        if (frames.empty()) {
-            if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
-            if (!o.output.empty() && !render_frame(o, desc, -1)) return kInterrupted;
-            return 0;
-        }
-        for (int frame : frames) {
-            const Options f = frame_options(o, frame);
-            if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
-            if (!f.output.empty() && !render_frame(f, desc, frame)) {
-                if (frame != frames.back())
-                    std::fprintf(stderr,
-                                 "gkrender: the frames after %d were not rendered\n",
-                                 frame);
-                return kInterrupted;
-            }
-        }
+        return render_all(o);
     } catch (const SceneError& e) {
         fail(e.what());
     } catch (const std::exception& e) {
         fail(e.what());
     }
-    return 0;
 }

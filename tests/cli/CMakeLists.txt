@@ -5,6 +5,7 @@ add_executable(gk_cli_tests
     test_command_line.cpp
     test_denoise_op.cpp
     test_gkdenoise_errors.cpp
+    test_gkrender_memory.cpp
     test_oiiotool_equivalence.cpp
     test_production_renders.cpp
     test_support.cpp

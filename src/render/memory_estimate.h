@@ -1,0 +1,33 @@
+// What a render holds in memory at its peak, estimated before it starts, so
+// that gkrender can refuse a render that cannot fit instead of ending minutes
+// later in std::bad_alloc.
+#pragma once
+
+#include <cstddef>
+
+namespace gk {
+
+/// Bytes a render of one frame holds beyond the program itself, by what
+/// holds them. The peak is whichever phase holds more:
+/// - tracing: the film, the sums of each pixel's samples and, once the last
+///   pass is done, the deep samples made from them;
+/// - writing: the film, the deep samples and the flat writer's interleaved
+///   copy of every layer (the deep writer copies only a band of rows).
+struct RenderMemory {
+    double film         = 0; // every AOV layer, float
+    double sample_sums  = 0; // per-pixel accumulators, depth bins included
+    double deep_samples = 0; // the film's deep samples
+    double flat_copy    = 0; // the flat writer's interleaved copy
+
+    double tracing() const { return film + sample_sums + deep_samples; }
+    double writing() const { return film + deep_samples + flat_copy; }
+    double peak() const { return tracing() > writing() ? tracing() : writing(); }
+};
+
+/// The estimate for a width x height frame at `spp` samples per pixel;
+/// deep_bins = 0 for flat output only. Deep samples are counted at their
+/// most: a pixel fills at most one bin per sample, plus the visible
+/// background.
+RenderMemory estimate_render_memory(int width, int height, int spp, int deep_bins);
+
+} // namespace gk
