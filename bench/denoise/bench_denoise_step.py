@@ -37,7 +37,10 @@ def denoise_step_seconds(gkdenoise, frame, filter_name, threads, whole_frame=Fal
         raise SystemExit("no --denoise time in:\n" + result.stderr)
     # A file read right before --denoise is read by it (with room for the
     # layers it adds); that reading is not the step's.
-    return float(match.group(1)) - float(match.group(3) or 0)
+    stages = {name: float(seconds) for name, seconds in re.findall(
+        r"(layers|Lab|filters|assembly|[a-z]+) ([0-9.]+)s",
+        result.stderr[result.stderr.find("--denoise: "):].split("\n")[0])}
+    return float(match.group(1)) - float(match.group(3) or 0), stages
 
 
 def opencv_seconds(image):
@@ -67,14 +70,17 @@ def main():
     image = (rng.random((height, width, 3), dtype=np.float32) * 100).astype(np.float32)
     opencv_seconds(image)  # warm-up
 
-    step, kernel, whole = [], [], []
+    step, kernel, whole, stages = [], [], [], {}
     for _ in range(args.reps):
-        step.append(denoise_step_seconds(args.gkdenoise, args.frame, args.filter,
-                                         args.threads))
+        seconds, by_stage = denoise_step_seconds(args.gkdenoise, args.frame, args.filter,
+                                                 args.threads)
+        step.append(seconds)
+        for name, value in by_stage.items():
+            stages.setdefault(name, []).append(value)
         kernel.append(opencv_seconds(image))
         if args.whole_frame:
             whole.append(denoise_step_seconds(args.gkdenoise, args.frame, args.filter,
-                                              args.threads, whole_frame=True))
+                                              args.threads, whole_frame=True)[0])
     s, k = statistics.median(step), statistics.median(kernel)
     print(f"{width}x{height}, {args.threads} threads, {args.reps} alternating runs, "
           f"load {os.getloadavg()[0]:.1f}")
@@ -83,6 +89,10 @@ def main():
     print(f"cv2.bilateralFilter d=13: median {k:.3f} s "
           f"(runs {', '.join(f'{v:.3f}' for v in kernel)})")
     print(f"ratio step / kernel: {s / k:.2f}")
+    if stages:
+        print("stages (medians; the plugins' runs are within filters): " +
+              ", ".join(f"{name} {statistics.median(values):.3f} s"
+                        for name, values in stages.items()))
     if whole:
         w = statistics.median(whole)
         print(f"whole-frame step (GKDENOISE_WHOLE_FRAME=1): median {w:.3f} s "

@@ -453,6 +453,18 @@ bool denoise_in_place(Session& s, const Invocation& inv, const DenoiseParams& pa
     return true;
 }
 
+/// --runstats: where --denoise's time went (before the line with its total).
+void print_denoise_times(const DenoiseTimes& times)
+{
+    std::string runs;
+    for (const auto& [name, seconds] : times.plugin_runs)
+        runs += format("{}{} {:.3f}s", runs.empty() ? "" : ", ", name, seconds);
+    std::fprintf(stderr,
+                 "gkdenoise: --denoise: layers %.3fs, Lab %.3fs, filters %.3fs (plugin "
+                 "runs: %s), assembly %.3fs\n",
+                 times.layers, times.lab, times.filters, runs.c_str(), times.assembly);
+}
+
 bool action_denoise(Session& s, const Invocation& inv)
 {
     DenoiseParams params;
@@ -472,6 +484,8 @@ bool action_denoise(Session& s, const Invocation& inv)
     if (window > 0 &&
         !s.frame_window(s.stack.back(), window, inv.token, params.earlier, params.later))
         return false;
+    DenoiseTimes times;
+    if (s.options.runstats) params.times = &times;
     const bool ok =
         s.stack.back().buf.use_count() == 1
             ? denoise_in_place(s, inv, params)
@@ -479,6 +493,7 @@ bool action_denoise(Session& s, const Invocation& inv)
                   return denoise(dst, *in[0].buf, params, {}, s.options.threads);
               });
     if (!ok) return false;
+    if (s.options.runstats) print_denoise_times(times);
     // The filtered layer is stored like the layer it was made from.
     StackImage& top  = s.stack.back();
     std::string from = params.layers.indirect;

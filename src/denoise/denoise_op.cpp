@@ -10,6 +10,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
+#include <OpenImageIO/timer.h>
 
 #include "common/aov_layers.h"
 #include "common/progress.h"
@@ -472,8 +473,11 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
         results[light].assign(n * 3, 0.0f);
         layers.outputs[l.name] = results[light].data();
     }
-    if (!plugin.run(inputs.width, inputs.height, layers, values, nthreads, error,
-                    progress)) {
+    OIIO::Timer run_time;
+    const bool ran = plugin.run(inputs.width, inputs.height, layers, values, nthreads,
+                                error, progress);
+    if (params.times) params.times->plugin_runs.emplace_back(plugin.name(), run_time());
+    if (!ran) {
         error = format("filter '{}' failed: {}", plugin.name(), error);
         return false;
     }
@@ -960,25 +964,32 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     // Steps of the bar: reading 5, the chosen filter 80 (as it reports its
     // own progress), the fallback 10, assembling 5.
     ProgressBar progress("gkdenoise: denoising", 100, params.progress);
+    DenoiseTimes unused_times;
+    DenoiseTimes& times = params.times ? *params.times : unused_times;
+    OIIO::Timer stage;
     Inputs inputs;
     read_inputs(*in, roi, channels, params, label, inputs);
     if (filters.temporal &&
         !average_over_window(filters, spec, roi, params, inputs, error))
         return fail_plain(error);
+    times.layers = stage.lap();
     if (!to_lab(filters, params, space, xyz_space, inputs, error))
         return fail_plain(error);
+    times.lab = stage.lap();
     release_unread_layers(filters, inputs);
     progress.advance(5);
     std::map<std::string, std::vector<float>> filtered;
     if (!filter_frame(filters, inputs, params, space, xyz_space, nthreads, progress,
                       filtered, error))
         return fail_plain(error);
+    times.filters = stage.lap();
     // In place when the caller passes one flat image as both (denoise_op.h).
     const bool in_place = &dst == &src && !src.deep();
     ImageBuf copy;
     ImageBuf& out = in_place ? dst : copy;
     if (!assemble(out, *in, roi, channels, inputs, filtered, params, nthreads, error))
         return fail_plain(error);
+    times.assembly = stage.lap();
     add_denoise_metadata(out.specmod(), filters, space);
     add_window_metadata(out.specmod(), params);
     if (src.deep() && !back_to_deep(out, src, *in, channels.color, nthreads, error))

@@ -41,6 +41,14 @@ struct DenoiseLayers {
     std::string file_layer(const std::string& name) const;
 };
 
+/// Where a run's time went (--runstats), in seconds: reading the layers out of
+/// the frame (and averaging a window), the Lab conversion, the filtering
+/// (each plugin's own run listed within it) and the assembly of the result.
+struct DenoiseTimes {
+    double layers = 0, lab = 0, filters = 0, assembly = 0;
+    std::vector<std::pair<std::string, double>> plugin_runs; // name, seconds
+};
+
 struct DenoiseParams {
     const PluginRegistry* plugins = nullptr; // required
     const ColorContext* color     = nullptr; // required
@@ -60,6 +68,7 @@ struct DenoiseParams {
     /// --denoise:frames=K: neighbouring frames of the shot, nearest first
     /// (temporal_window.h). Empty: the spatial filter alone, exactly.
     std::vector<std::shared_ptr<const OIIO::ImageBuf>> earlier, later;
+    DenoiseTimes* times = nullptr; // filled in where given
 };
 
 /// --denoise's default filter, and the one it falls back to for inputs

@@ -180,7 +180,7 @@ TEST_CASE("a file denoised in place, read with room for the new layers, is the s
     REQUIRE(test::gkrender("--scene cloud --res 40x32 --spp 4 -o " + in).status == 0);
     const ImageBuf header(in);
     const std::string all = Strutil::join(header.spec().channelnames, ",");
-    for (const std::string& filter : {"gradient", "volume"}) {
+    for (const std::string filter : {"gradient", "volume"}) {
         INFO(filter);
         const std::string modifiers = " --denoise:filter=" + filter + ":radius=2 -o ";
         const std::string in_place  = test::scratch("in_place_" + filter + ".exr"),
@@ -220,6 +220,26 @@ TEST_CASE("beauty is direct plus the filtered indirect and alpha is untouched",
     ImageBuf alpha_in  = ImageBufAlgo::channels(src, 1, {3});
     ImageBuf alpha_out = ImageBufAlgo::channels(dst, 1, {3});
     CHECK(ImageBufAlgo::compare(alpha_in, alpha_out, 0, 0).maxerror == 0);
+}
+
+TEST_CASE("the run's times name each plugin it ran, within the filtering", "[pipeline]")
+{
+    Fixture f;
+    const ImageBuf src   = test::make_render({16, 12, -1.0f}); // mask 0..1: both run
+    DenoiseParams params = f.params();
+    DenoiseTimes times;
+    params.times = &times;
+    ImageBuf dst;
+    REQUIRE(denoise(dst, src, params));
+    REQUIRE(times.plugin_runs.size() == 2);
+    CHECK(times.plugin_runs[0].first == "gradient");
+    CHECK(times.plugin_runs[1].first == "bilateral");
+    const double runs = times.plugin_runs[0].second + times.plugin_runs[1].second;
+    CHECK(runs > 0);
+    CHECK(times.filters >= runs);
+    CHECK(times.layers > 0);
+    CHECK(times.lab > 0); // the gradient filter works in Lab
+    CHECK(times.assembly > 0);
 }
 
 TEST_CASE("every input channel, both windows and the metadata are kept", "[pipeline]")
