@@ -30,8 +30,8 @@ def run(cmd):
     return p.stdout + p.stderr
 
 
-def denoise_seconds(exr, filt, threads):
-    out = run([BIN / "gkdenoise", "-q", "--runstats", "--threads", str(threads), exr,
+def denoise_seconds(exr, filt, threads, gkdenoise=BIN / "gkdenoise"):
+    out = run([gkdenoise, "-q", "--runstats", "--threads", str(threads), exr,
                "--denoise:filter=" + filt])
     return float(re.search(r"--denoise took ([0-9.]+)s", out).group(1))
 
@@ -50,6 +50,9 @@ def main():
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--baseline", metavar="GKDENOISE",
+                    help="another build's gkdenoise (its plugins beside it, as in build/): "
+                         "its volume filter is timed in the same alternating runs")
     args = ap.parse_args()
     import numpy as np
     import OpenEXR
@@ -59,6 +62,8 @@ def main():
     exr = str(work / "cloud.exr")
     times = {"render (guides)": [], "render (--no-guides)": [], "volume": [], "gradient": [],
              "OIDN": []}
+    if args.baseline:
+        times["volume (baseline)"] = []
     for _ in range(args.reps):
         times["render (--no-guides)"].append(render_seconds(exr, args.res, args.spp, False, args.threads))
         times["render (guides)"].append(render_seconds(exr, args.res, args.spp, True, args.threads))
@@ -69,6 +74,9 @@ def main():
     for _ in range(args.reps):
         for filt in ("volume", "gradient"):
             times[filt].append(denoise_seconds(exr, filt, args.threads))
+        if args.baseline:
+            times["volume (baseline)"].append(
+                denoise_seconds(exr, "volume", args.threads, args.baseline))
         t0 = time.perf_counter()
         pyoidn.denoise(color, hdr=True, quality="high")
         times["OIDN"].append(time.perf_counter() - t0)
@@ -76,7 +84,7 @@ def main():
     print("cloud %s, %d spp, %d threads, %d alternating runs" % (args.res, args.spp, args.threads, args.reps))
     for name, v in times.items():
         med = statistics.median(v)
-        ratio = "  %.2fx OIDN" % (med / oidn) if name in ("volume", "gradient", "OIDN") else ""
+        ratio = "  %.2fx OIDN" % (med / oidn) if name.split()[0] in ("volume", "gradient", "OIDN") else ""
         print("  %-22s median %.3f s (%.3f-%.3f)%s" % (name, med, min(v), max(v), ratio))
     guides = statistics.median(times["render (guides)"]) - statistics.median(times["render (--no-guides)"])
     print("  guides cost %.2f s of the render" % guides)

@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "common/window_filter.h"
@@ -167,10 +168,12 @@ inline void distance_row(const RegressionInputs& in, int width, int height, int 
 }
 
 /// Adds w * x_i x_j and w * x_i y of the pixels [x_lo, x_hi) of row y at one
-/// offset into their sums, for each channel: the hot loop. weight[x - x0] and
+/// offset into their sums, for each channel. weight[x - x0] and
 /// row_sums[(c * nsums + e) * stride + x - x0] belong to pixel x. Each sum is
-/// one loop over contiguous x, which vectorises (one fused loop over all the
-/// sums measured 1.7x slower: GCC does not vectorise it).
+/// one loop over contiguous x, which GCC vectorises (it does not vectorise one
+/// loop over all the sums: 1.7x slower). accumulate_rows, the hot loop, does
+/// the same for several offsets with explicit vectors; this one does the
+/// window's borders and the offsets left over.
 inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx, int dy,
                            int x0, int x_lo, int x_hi, size_t stride,
                            const float* __restrict weight, float* __restrict row_sums,
@@ -221,6 +224,181 @@ inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx,
     }
 }
 
+namespace detail {
+
+/// What one offset adds to a pixel-channel's sums, on a vector of pixels or
+/// on one: x_0 = 1, x_j = the guide differences, y the target. Each term is
+/// computed as accumulate_row's scalar loop computes it, sum + (w x_a) x_b,
+/// which the compiler fuses into one FMA where the ISA has it, as madd does:
+/// both give the same sums, bit for bit.
+template <int G, class V>
+struct RegressionTerms {
+    V w, y;
+    V x[G + 1]; // x[j], j >= 1: the guide differences (x[0] = 1 is implicit)
+
+    /// sum + w x_a x_b (a <= b).
+    V add_square(int a, int b, const V& sum) const
+    {
+        if (a == 0 && b == 0) return sum + w;
+        if (a == 0) return multiply_add(w, x[b], sum);
+        return multiply_add(w * x[a], x[b], sum);
+    }
+    /// sum + w x_a y.
+    V add_target(int a, const V& sum) const
+    {
+        return a == 0 ? multiply_add(w, y, sum) : multiply_add(w * x[a], y, sum);
+    }
+
+private:
+    static V multiply_add(const V& a, const V& b, const V& c)
+    {
+        if constexpr (std::is_same_v<V, float>)
+            return c + a * b; // contracted to fmaf exactly where accumulate_row's is
+        else
+            return OIIO::simd::madd(a, b, c);
+    }
+};
+
+template <class V>
+V load_lanes(const float* at)
+{
+    if constexpr (std::is_same_v<V, float>)
+        return *at;
+    else
+        return V(at);
+}
+
+/// accumulate_rows for one channel and G guides: pixels [0, n) of the row
+/// whose own values start at p0 and whose offsets' values start at q0[k].
+template <int N, int G>
+inline void accumulate_channel(const RegressionInputs& in, int c, size_t p0,
+                               const size_t* q0, int n, size_t stride,
+                               const float* const* w, float* __restrict acc)
+{
+    auto terms = [&](auto lanes, int k, int i) {
+        using V = decltype(lanes);
+        RegressionTerms<G, V> t;
+        t.w    = load_lanes<V>(w[k] + i);
+        t.y    = load_lanes<V>(in.target.c[c] + q0[k] + size_t(i));
+        t.x[0] = V(1.0f); // not read: the terms of x_0 are written without it
+        for (int j = 0; j < G; ++j)
+            t.x[j + 1] = load_lanes<V>(in.guides[size_t(j)].c[c] + q0[k] + size_t(i)) -
+                         load_lanes<V>(in.guides[size_t(j)].c[c] + p0 + size_t(i));
+        return t;
+    };
+    // Each sum loaded once, its N terms added in the offsets' order, stored.
+    auto add_all = [&](const auto* t, int i) {
+        using V     = std::remove_const_t<decltype(t->w)>;
+        auto update = [&](int e, auto&& add) {
+            float* at = acc + size_t(e) * stride + size_t(i);
+            V sum     = load_lanes<V>(at);
+            for (int k = 0; k < N; ++k)
+                sum = add(t[k], sum);
+            if constexpr (std::is_same_v<V, float>)
+                *at = sum;
+            else
+                sum.store(at);
+        };
+        int e = 0;
+        for (int a = 0; a <= G; ++a)
+            for (int b = a; b <= G; ++b, ++e)
+                update(e, [&](const auto& terms_k, const V& sum) {
+                    return terms_k.add_square(a, b, sum);
+                });
+        for (int a = 0; a <= G; ++a, ++e)
+            update(e, [&](const auto& terms_k, const V& sum) {
+                return terms_k.add_target(a, sum);
+            });
+    };
+    int i = 0;
+    for (; i + kLanes <= n; i += kLanes) {
+        RegressionTerms<G, vfloat> t[N];
+        for (int k = 0; k < N; ++k)
+            t[k] = terms(vfloat(), k, i);
+        add_all(t, i);
+    }
+    for (; i < n; ++i) {
+        RegressionTerms<G, float> t[N];
+        for (int k = 0; k < N; ++k)
+            t[k] = terms(0.0f, k, i);
+        add_all(t, i);
+    }
+}
+
+} // namespace detail
+
+/// accumulate_row for `N` offsets (dx0 + k, dy), k < N, at once over the
+/// pixels [x_lo, x_hi) where all of them lie inside the image, all sums of a
+/// pixel in one loop. accumulate_row's loop per sum is bound by its loads and
+/// stores: here each input is loaded once per offset, and each sum once for
+/// the N offsets. Every sum still receives its terms in the order of the
+/// offsets, so the result is the same, bit for bit.
+template <int N>
+inline void accumulate_rows(const RegressionInputs& in, int width, int y, int dx0, int dy,
+                            int x0, int x_lo, int x_hi, size_t stride,
+                            const float* const* weights, float* __restrict row_sums)
+{
+    const int guides = int(in.guides.size());
+    const int nsums  = detail::num_sums(guides);
+    const size_t p0  = size_t(y) * width + size_t(x_lo);
+    size_t q0[N];
+    const float* w[N];
+    for (int k = 0; k < N; ++k) {
+        q0[k] = size_t(y + dy) * width + size_t(x_lo + dx0 + k);
+        w[k]  = weights[k] + (x_lo - x0);
+    }
+    for (int c = 0; c < 3; ++c) {
+        float* acc = row_sums + size_t(c) * nsums * stride + (x_lo - x0);
+        switch (guides) { // accumulate_offsets takes no guides one offset at a time
+        case 1:
+            detail::accumulate_channel<N, 1>(in, c, p0, q0, x_hi - x_lo, stride, w, acc);
+            break;
+        case 2:
+            detail::accumulate_channel<N, 2>(in, c, p0, q0, x_hi - x_lo, stride, w, acc);
+            break;
+        default:
+            detail::accumulate_channel<N, 3>(in, c, p0, q0, x_hi - x_lo, stride, w, acc);
+            break;
+        }
+    }
+}
+
+/// Offsets of one row of the window taken together by accumulate_rows.
+constexpr int kOffsetsPerPass = 4;
+
+/// Adds the terms of the offsets (dx0 + k, dy), k < count <= kOffsetsPerPass,
+/// for row y of the tile [x0, x1): all of them at once where they are all
+/// inside the image, one at a time at the left and right ends where some are
+/// not. Each pixel gets its terms in the order of k either way.
+inline void accumulate_offsets(const RegressionInputs& in, int width, int y, int dx0,
+                               int dy, int count, int x0, int x1, size_t stride,
+                               const float* const* weights, float* __restrict row_sums,
+                               float* __restrict scratch)
+{
+    int lo[kOffsetsPerPass], hi[kOffsetsPerPass];
+    for (int k = 0; k < count; ++k) {
+        lo[k] = std::max(x0, -(dx0 + k));        // falls as k grows
+        hi[k] = std::min(x1, width - (dx0 + k)); // falls too
+    }
+    auto one = [&](int k, int a, int b) {
+        if (a < b)
+            accumulate_row(in, width, y, dx0 + k, dy, x0, a, b, stride, weights[k],
+                           row_sums, scratch);
+    };
+    const int common_lo = lo[0], common_hi = hi[count - 1];
+    if (count < kOffsetsPerPass || common_lo >= common_hi || in.guides.empty()) {
+        for (int k = 0; k < count; ++k)
+            one(k, lo[k], hi[k]);
+        return;
+    }
+    for (int k = 0; k < count; ++k)
+        one(k, lo[k], std::min(hi[k], common_lo));
+    accumulate_rows<kOffsetsPerPass>(in, width, y, dx0, dy, x0, common_lo, common_hi,
+                                     stride, weights, row_sums);
+    for (int k = 0; k < count; ++k)
+        one(k, std::max(lo[k], common_hi), hi[k]);
+}
+
 /// out(p) for the pixels of `tile`: the regression estimate at every pixel.
 /// `out` is planar RGB of the whole image. A tile's sums are rows x columns x
 /// 27 floats, which is what has to stay in cache while every offset of the
@@ -241,9 +419,16 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
     const size_t stride = size_t(cols) + kLanes; // whole vectors at a row's end
     // Raw distance rows with f zeros on either side, for box_row.
     const size_t raw_stride = size_t(dcols) + 2 * size_t(f);
-    std::vector<float> raw(size_t(drows) * raw_stride, 0.0f),
-        horizontal(size_t(drows) * size_t(dcols), 0.0f);
-    std::vector<float> distance(stride, 0.0f), weight(stride, 0.0f);
+    std::vector<float> raw(size_t(drows) * raw_stride, 0.0f);
+    std::vector<float> horizontal[kOffsetsPerPass], weight[kOffsetsPerPass];
+    for (int k = 0; k < kOffsetsPerPass; ++k) {
+        horizontal[k].assign(size_t(drows) * size_t(dcols), 0.0f);
+        weight[k].assign(stride, 0.0f);
+    }
+    const float* weights[kOffsetsPerPass];
+    for (int k = 0; k < kOffsetsPerPass; ++k)
+        weights[k] = weight[k].data();
+    std::vector<float> distance(stride, 0.0f);
     std::vector<float> scratch(size_t(std::max(1, guides)) * stride);
     std::vector<float> inv_count(static_cast<size_t>(dcols));
     for (int x = xa; x < xb; ++x)
@@ -254,37 +439,39 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
     const float k2 = s.k * s.k;
 
     for (int dy = -r; dy <= r; ++dy)
-        for (int dx = -r; dx <= r; ++dx) {
-            for (int y = d0; y < d1; ++y) {
-                float* row = &raw[size_t(y - d0) * raw_stride];
-                distance_row(in, width, height, y, xa, xb, dx, dy, k2, row + f);
-                box_row(row, dcols, f, inv_count.data(),
-                        &horizontal[size_t(y - d0) * size_t(dcols)]);
-            }
-            const int x_lo = std::max(tile.x0, -dx), x_hi = std::min(tile.x1, width - dx);
-            if (x_lo >= x_hi) continue;
+        for (int dx0 = -r; dx0 <= r; dx0 += kOffsetsPerPass) {
+            const int count = std::min(kOffsetsPerPass, r - dx0 + 1);
+            for (int k = 0; k < count; ++k)
+                for (int y = d0; y < d1; ++y) {
+                    float* row = &raw[size_t(y - d0) * raw_stride];
+                    distance_row(in, width, height, y, xa, xb, dx0 + k, dy, k2, row + f);
+                    box_row(row, dcols, f, inv_count.data(),
+                            &horizontal[k][size_t(y - d0) * size_t(dcols)]);
+                }
             for (int y = tile.y0; y < tile.y1; ++y) {
                 const int qy = y + dy;
                 if (qy < 0 || qy >= height) continue;
                 // The vertical box mean of the patch distances, then the weights.
                 const int lo = std::max(d0, y - f), hi = std::min(d1 - 1, y + f);
-                std::fill(distance.begin(), distance.end(), 0.0f);
-                for (int yy = lo; yy <= hi; ++yy) {
-                    const float* __restrict h =
-                        &horizontal[size_t(yy - d0) * size_t(dcols) +
-                                    size_t(tile.x0 - xa)];
-                    float* __restrict d = distance.data();
-                    for (int x = 0; x < cols; ++x)
-                        d[x] += h[x];
-                }
                 const vfloat scale(-float(M_LOG2E) / float(hi - lo + 1));
-                for (int x = 0; x < cols; x += kLanes) {
-                    const vfloat d(&distance[size_t(x)]);
-                    weight_exp2(OIIO::simd::min(d * scale, vfloat::Zero()))
-                        .store(&weight[size_t(x)]);
+                for (int k = 0; k < count; ++k) {
+                    std::fill(distance.begin(), distance.end(), 0.0f);
+                    for (int yy = lo; yy <= hi; ++yy) {
+                        const float* __restrict h =
+                            &horizontal[k][size_t(yy - d0) * size_t(dcols) +
+                                           size_t(tile.x0 - xa)];
+                        float* __restrict d = distance.data();
+                        for (int x = 0; x < cols; ++x)
+                            d[x] += h[x];
+                    }
+                    for (int x = 0; x < cols; x += kLanes) {
+                        const vfloat d(&distance[size_t(x)]);
+                        weight_exp2(OIIO::simd::min(d * scale, vfloat::Zero()))
+                            .store(&weight[k][size_t(x)]);
+                    }
                 }
-                accumulate_row(
-                    in, width, y, dx, dy, tile.x0, x_lo, x_hi, stride, weight.data(),
+                accumulate_offsets(
+                    in, width, y, dx0, dy, count, tile.x0, tile.x1, stride, weights,
                     &sums[size_t(y - tile.y0) * 3 * nsums * stride], scratch.data());
             }
         }
