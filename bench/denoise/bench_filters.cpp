@@ -36,25 +36,26 @@ struct Options {
     bool quick  = false;
     std::string only; // a single filter, for profiling
     std::string plugin_dir = GK_BENCH_PLUGIN_DIR;
+    std::vector<std::pair<int, int>> sizes; // --size WxH: only these, gradient vs OpenCV
 };
 
 /// A noisy Lab image with a smoothly turning unit gradient field, like the
 /// indirect layer of a render of a medium.
 struct BenchImage {
-    int size;
+    int width, height;
     std::vector<float> lab, gradient;
 };
 
-BenchImage make_image(int size)
+BenchImage make_image(int width, int height)
 {
-    BenchImage img{size, std::vector<float>(size_t(size) * size * 3),
-                   std::vector<float>(size_t(size) * size * 3)};
+    BenchImage img{width, height, std::vector<float>(size_t(width) * height * 3),
+                   std::vector<float>(size_t(width) * height * 3)};
     std::mt19937 rng(42);
     std::normal_distribution<float> noise(0.0f, 6.0f);
-    for (int y = 0; y < size; ++y)
-        for (int x = 0; x < size; ++x) {
-            const size_t i = 3 * (size_t(y) * size + x);
-            const float u = float(x) / size, v = float(y) / size;
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const size_t i = 3 * (size_t(y) * width + x);
+            const float u = float(x) / width, v = float(y) / height;
             img.lab[i + 0] =
                 55.0f + 25.0f * std::sin(9.0f * u) * std::cos(7.0f * v) + noise(rng);
             img.lab[i + 1]    = 8.0f * std::cos(5.0f * u + 3.0f * v) + noise(rng);
@@ -111,7 +112,7 @@ public:
             fail(error);
         std::vector<float> out(img.lab.size());
         return median_ms(reps, [&] {
-            if (!p.run(img.size, img.size, img.lab.data(), img.gradient.data(),
+            if (!p.run(img.width, img.height, img.lab.data(), img.gradient.data(),
                        out.data(), params, opt_.threads, error))
                 fail(error);
         });
@@ -121,16 +122,16 @@ public:
     /// in the same Lab units, sigmaSpace in pixels, d = the window side.
     double time_opencv(const BenchImage& img, int radius, int reps)
     {
-        const cv::Mat src(img.size, img.size, CV_32FC3,
+        const cv::Mat src(img.height, img.width, CV_32FC3,
                           const_cast<float*>(img.lab.data()));
         cv::Mat dst;
         return median_ms(
             reps, [&] { cv::bilateralFilter(src, dst, 2 * radius + 1, 10.0, 2.0); });
     }
 
-    int reps_for(int size) const
+    int reps_for(double pixels) const
     {
-        const double scale = double(size) * size / (400.0 * 400.0);
+        const double scale = pixels / (400.0 * 400.0);
         return std::max(opt_.quick ? 1 : 3, int(opt_.reps / scale));
     }
 
@@ -142,7 +143,7 @@ public:
 
     void comparison()
     {
-        const BenchImage img = make_image(400);
+        const BenchImage img = make_image(400, 400);
         std::printf("## 400x400, 13x13 window, median of %d\n\n", opt_.reps);
         std::printf("| filter | median ms |\n|---|---:|\n");
         double gradient_ms = 0;
@@ -158,7 +159,7 @@ public:
 
     void single(const std::string& name)
     {
-        const BenchImage img = make_image(400);
+        const BenchImage img = make_image(400, 400);
         std::printf("%s, 400x400, 13x13: median of %d = %.2f ms\n", name.c_str(),
                     opt_.reps, time_filter(name, img, 6, opt_.reps));
     }
@@ -169,8 +170,8 @@ public:
         std::printf("| size | reps | gradient ms | ns/pixel | OpenCV ms "
                     "|\n|---|---:|---:|---:|---:|\n");
         for (int size : {400, 1024, 2048, 4096}) {
-            const BenchImage img = make_image(size);
-            const int reps       = reps_for(size);
+            const BenchImage img = make_image(size, size);
+            const int reps       = reps_for(double(size) * size);
             const double ms      = time_filter("gradient", img, 6, reps);
             const double cv_ms   = time_opencv(img, 6, reps);
             std::printf("| %d^2 | %d | %.2f | %.1f | %.2f |\n", size, reps, ms,
@@ -179,9 +180,21 @@ public:
         std::printf("\n");
     }
 
+    /// The gradient filter and OpenCV at one width x height: the same pixels
+    /// at different widths tell an effect of the row length (a 4096-wide
+    /// plane's rows once fell into a few cache sets) from one of the size.
+    void one_size(int width, int height)
+    {
+        const BenchImage img = make_image(width, height);
+        const int reps       = reps_for(double(width) * height);
+        const double ms      = time_filter("gradient", img, 6, reps);
+        std::printf("| %dx%d | %d | %.2f | %.1f | %.2f |\n", width, height, reps, ms,
+                    1e6 * ms / (double(width) * height), time_opencv(img, 6, reps));
+    }
+
     void window_scaling()
     {
-        const BenchImage img = make_image(400);
+        const BenchImage img = make_image(400, 400);
         std::printf("## gradient filter vs window, 400x400\n\n");
         std::printf(
             "| radius | window | gradient ms | OpenCV ms |\n|---:|---|---:|---:|\n");
@@ -221,10 +234,15 @@ Options parse_options(int argc, char** argv)
             opt.only = argv[++i];
         else if (arg == "--plugin-dir" && i + 1 < argc)
             opt.plugin_dir = argv[++i];
-        else {
+        else if (int w = 0, h = 0; arg == "--size" && i + 1 < argc &&
+                                   std::sscanf(argv[i + 1], "%dx%d", &w, &h) == 2 &&
+                                   w > 0 && h > 0) {
+            opt.sizes.emplace_back(w, h);
+            ++i;
+        } else {
             std::fprintf(stderr,
                          "usage: bench_filters [--threads N] [--reps N] [--quick] "
-                         "[--only NAME] [--plugin-dir DIR]\n");
+                         "[--only NAME] [--plugin-dir DIR] [--size WxH]...\n");
             std::exit(2);
         }
     }
@@ -240,6 +258,13 @@ int main(int argc, char** argv)
     bench.print_header();
     if (!opt.only.empty()) {
         bench.single(opt.only);
+        return 0;
+    }
+    if (!opt.sizes.empty()) {
+        std::printf("| size | reps | gradient ms | ns/pixel | OpenCV ms |\n"
+                    "|---|---:|---:|---:|---:|\n");
+        for (const auto& [width, height] : opt.sizes)
+            bench.one_size(width, height);
         return 0;
     }
     bench.comparison();
