@@ -8,6 +8,7 @@
 #include <OpenImageIO/strutil.h>
 
 #include "common/exr_compression.h"
+#include "common/memory_reuse.h"
 #include "common/spelling.h"
 #include "denoise/deep_redistribute.h"
 #include "denoise/denoise_op.h"
@@ -481,6 +482,8 @@ bool action_denoise(Session& s, const Invocation& inv)
                        : denoised_channels(top.buf->spec(), params);
         if (!s.read_pixels(top, spare)) return false;
     }
+    // The step's planes reuse each other's memory from here on (memory_reuse.h).
+    reuse_freed_memory();
     if (window > 0 &&
         !s.frame_window(s.stack.back(), window, inv.token, params.earlier, params.later))
         return false;

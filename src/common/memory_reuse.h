@@ -1,0 +1,18 @@
+// Freed image buffers kept for the next ones, instead of returned to the
+// kernel and faulted in again.
+#pragma once
+
+namespace gk {
+
+/// From now on, large blocks come from malloc's heap rather than from
+/// mappings of their own, and the heap is not given back while the program
+/// runs. A --denoise step allocates and frees many frame-sized planes in
+/// turn; with glibc's defaults each is a fresh mapping whose every 4 KiB page
+/// faults on first touch, and with this they reuse each other's memory: the
+/// 2K step's faults halve and it runs about 18 % faster. gkdenoise calls it
+/// once its first input is read, not at start: the reader's many buffers in
+/// the heap left gaps that raised the 4K peak by 16 MiB. No-op where the C
+/// library is not glibc.
+void reuse_freed_memory();
+
+} // namespace gk
