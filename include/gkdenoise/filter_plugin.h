@@ -119,6 +119,13 @@ typedef struct gkd_filter_job {
      * from an older host and covers the whole image (plugin_job.h's
      * job_region() reads it so). */
     int region_x_begin, region_y_begin, region_x_end, region_y_end;
+    /* Within that box, the pixels whose result the host uses, if not all:
+     * width*height bytes, row-major, nonzero where used; NULL for every pixel
+     * of the box. For the paper's filters the host marks mask > 0 for the
+     * chosen filter and mask < 1 for the bilateral, so neither computes
+     * inside the other's part of a cloud. Appended within version 2, like
+     * the box (job_region() reads both). */
+    const unsigned char* region_pixels;
 } gkd_filter_job;
 
 /* The filter covers only the pixels that show the medium, as the paper's

@@ -1,5 +1,6 @@
 // The part of the image whose result the host uses (gkd_filter_job's
-// region): the window drivers compute only the rows and blocks it needs.
+// region and region_pixels): the window drivers compute only the rows and
+// blocks it needs.
 #pragma once
 
 #include <algorithm>
@@ -9,17 +10,36 @@
 
 namespace gkf {
 
-/// Columns [x_begin, x_end) of rows [y_begin, y_end).
+/// Columns [x_begin, x_end) of rows [y_begin, y_end) and, if `used` is set,
+/// only those of its pixels whose byte there is nonzero.
 struct PixelRegion {
     int x_begin = 0, y_begin = 0, x_end = 0, y_end = 0;
+    /// One byte per pixel of the whole image, rows `image_width` apart; null:
+    /// every pixel of the box.
+    const unsigned char* used = nullptr;
+    int image_width           = 0;
 
     static PixelRegion whole(int width, int height) { return {0, 0, width, height}; }
 
-    /// This region and `margin` pixels around it, within a width x height image.
+    /// The box of this region and `margin` pixels around it, within a width
+    /// x height image: every pixel of it, whatever `used` says.
     PixelRegion grown(int margin, int width, int height) const
     {
         return {std::max(0, x_begin - margin), std::max(0, y_begin - margin),
                 std::min(width, x_end + margin), std::min(height, y_end + margin)};
+    }
+
+    /// Whether any pixel of columns [x0, x1) of row y is in the region.
+    bool any_used(int x0, int x1, int y) const
+    {
+        if (y < y_begin || y >= y_end) return false;
+        x0 = std::max(x0, x_begin);
+        x1 = std::min(x1, x_end);
+        if (x0 >= x1) return false;
+        if (!used) return true;
+        const unsigned char* row = used + size_t(y) * image_width;
+        return std::find_if(row + x0, row + x1, [](unsigned char u) { return u != 0; }) !=
+               row + x1;
     }
 };
 
@@ -33,7 +53,13 @@ inline PixelRegion job_region(const gkd_filter_job* job)
     PixelRegion r{std::max(0, job->region_x_begin), std::max(0, job->region_y_begin),
                   std::min(job->width, job->region_x_end),
                   std::min(job->height, job->region_y_end)};
-    return r.x_begin < r.x_end && r.y_begin < r.y_end ? r : whole;
+    if (!(r.x_begin < r.x_end && r.y_begin < r.y_end)) return whole;
+    if (job->struct_size >=
+        offsetof(gkd_filter_job, region_pixels) + sizeof(job->region_pixels)) {
+        r.used        = job->region_pixels;
+        r.image_width = job->width;
+    }
+    return r;
 }
 
 } // namespace gkf

@@ -128,6 +128,40 @@ inline void accumulate_block(const Kernel& kernel, const Planes3& src,
 
 } // namespace detail
 
+/// The blocks of kLanes centres whose pairs reach the region. The block at
+/// (x0, y) adds to the sums of columns [x0 - r, x0 + kLanes + r) of rows
+/// [y, y + r], so it is weighed only if one of those pixels is in the
+/// region. A sum receives the same terms in the same order either way (a
+/// skipped block only ever added to other pixels' sums), so the region's
+/// pixels come out bit for bit as over the whole image.
+class CentreBlocks {
+public:
+    CentreBlocks(const PixelRegion& region, int width, int height, int radius)
+        : blocks_((width + kLanes - 1) / kLanes), needed_(size_t(height) * blocks_, 0)
+    {
+        // reach[y][b]: the region has a pixel in row y within the columns
+        // that block b adds to.
+        std::vector<unsigned char> reach(size_t(height) * blocks_, 0);
+        for (int y = region.y_begin; y < region.y_end; ++y)
+            for (int b = 0; b < blocks_; ++b)
+                reach[size_t(y) * blocks_ + b] =
+                    region.any_used(b * kLanes - radius, (b + 1) * kLanes + radius, y);
+        for (int y = std::max(0, region.y_begin - radius); y < region.y_end; ++y)
+            for (int reached = y; reached <= std::min(y + radius, height - 1); ++reached)
+                for (int b = 0; b < blocks_; ++b)
+                    needed_[size_t(y) * blocks_ + b] |=
+                        reach[size_t(reached) * blocks_ + b];
+    }
+    bool needed(int x0, int y) const
+    {
+        return needed_[size_t(y) * blocks_ + x0 / kLanes];
+    }
+
+private:
+    int blocks_;
+    std::vector<unsigned char> needed_;
+};
+
 /// Rows per band, so that bands two apart never add into the same sum. A
 /// band adds into its own rows and the r rows below them, and the spare
 /// lanes of a row's last block, reaching r columns further, run on into
@@ -139,9 +173,9 @@ inline int symmetric_band_rows(int radius, int width)
 }
 
 /// The same result as filter_window(kernel, ...), for a symmetric kernel,
-/// with half the weight evaluations. Only the rows of `region` are written.
-/// Their sums receive terms from their own rows and the r rows above, so the
-/// bands that hold those rows run whole, on the whole image's band grid: the
+/// with half the weight evaluations. Only the blocks of `region` are written.
+/// Their sums receive terms from their own rows and the r rows above, from
+/// the blocks that CentreBlocks keeps, on the whole image's band grid: the
 /// same terms in the same order as for the whole image, bit for bit.
 template <class Kernel>
 void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
@@ -153,6 +187,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
     const TapList taps{half.data(), half.size()};
     SumPlanes storage(src.stride, src.height, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
+    const CentreBlocks centres(region, src.width, src.height, r);
 
     // Bands two apart never touch the same sum (symmetric_band_rows), so
     // the even bands run in parallel, then the odd ones.
@@ -170,6 +205,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
                 const int y1 = std::min(src.height, y0 + band_rows);
                 for (int y = y0; y < y1; ++y)
                     for (int x0 = 0; x0 < src.width; x0 += kLanes) {
+                        if (!centres.needed(x0, y)) continue;
                         if (block_needs_clipping(x0, r, src.width))
                             detail::accumulate_block<true>(kernel, src, spatial, taps, x0,
                                                            y, sums);
@@ -183,6 +219,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
     for_each_row(region.y_end - region.y_begin, nthreads, [&](int row) {
         const int y = region.y_begin + row;
         for (int x0 = 0; x0 < src.width; x0 += kLanes) {
+            if (!region.any_used(x0, x0 + kLanes, y)) continue;
             const size_t c = src.index(x0, y);
             write_mean(sums.at(c), load_lab(src.view(), c), src.pixel(x0, y),
                        std::min(kLanes, src.width - x0), out);

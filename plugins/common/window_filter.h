@@ -127,19 +127,6 @@ inline int padding_for_radius(int radius)
     return radius + kLanes;
 }
 
-/// Planes of an interleaved 3-channel image, rows `stride` floats apart (0:
-/// the width; the window filters pass cache_friendly_stride).
-inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
-                            int stride = 0)
-{
-    Planes3 planes(width, height, pad, stride);
-    for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x)
-            for (int k = 0; k < 3; ++k)
-                planes.c[k][planes.index(x, y)] = pixels[3 * planes.pixel(x, y) + k];
-    return planes;
-}
-
 /// The Lab values of kLanes neighbouring pixels.
 struct LabVec {
     vfloat L, a, b;
@@ -234,6 +221,24 @@ void for_each_row(int height, int nthreads, const RowFn& row_fn)
     for_each_index(height, nthreads, row_fn);
 }
 
+/// Planes of an interleaved 3-channel image, rows `stride` floats apart (the
+/// window filters pass cache_friendly_stride), made by rows on `nthreads`
+/// threads (at 2K a serial copy of a plugin's inputs took as long as a
+/// tenth of its filtering).
+inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
+                            int stride, int nthreads)
+{
+    Planes3 planes(width, height, pad, stride);
+    for_each_row(height, nthreads, [&](int y) {
+        for (int k = 0; k < 3; ++k) {
+            float* row = planes.c[k].data() + planes.index(0, y);
+            for (int x = 0; x < width; ++x)
+                row[x] = pixels[3 * planes.pixel(x, y) + k];
+        }
+    });
+    return planes;
+}
+
 /// sum w and sum w * Lab(y) of kLanes pixels.
 struct WeightedSum {
     vfloat w = vfloat::Zero(), L = vfloat::Zero(), a = vfloat::Zero(), b = vfloat::Zero();
@@ -322,11 +327,11 @@ inline void filter_block(const Kernel& kernel, const Planes3& src,
 } // namespace detail
 
 /// out(x) = sum_y w(x,y) Lab(y) / sum_y w(x,y) over the (2r+1)^2 window of
-/// every pixel x of `region` (and the rest of its blocks), clipped to the
-/// image. `src` must be padded by padding_for_radius(r); `out` is
-/// interleaved Lab. Each pixel's sum depends on its window alone, and the
-/// blocks keep the whole image's grid, so a region's pixels come out as the
-/// whole image's do, bit for bit.
+/// every pixel x of `region` (and the rest of its blocks: a block with no
+/// pixel of the region is skipped), clipped to the image. `src` must be padded by
+/// padding_for_radius(r); `out` is interleaved Lab. Each pixel's sum depends on its
+/// window alone, and the blocks keep the whole image's grid, so a region's pixels come
+/// out as the whole image's do, bit for bit.
 template <class Kernel>
 void filter_window(const Kernel& kernel, const Planes3& src, const SpatialKernel& spatial,
                    float* out, int nthreads, const PixelRegion& region)
@@ -337,6 +342,7 @@ void filter_window(const Kernel& kernel, const Planes3& src, const SpatialKernel
     for_each_row(region_height, nthreads, [&](int row) {
         const int y = region.y_begin + row;
         for (int x0 = first_block; x0 < region.x_end; x0 += kLanes) {
+            if (!region.any_used(x0, x0 + kLanes, y)) continue;
             if (block_needs_clipping(x0, r, src.width))
                 detail::filter_block<true>(kernel, src, spatial, x0, y, out);
             else

@@ -93,9 +93,10 @@ Planes3 gaussian_prefilter(const Planes3& src, double sigma, int pad, int nthrea
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "extbilateral", [job](int radius) {
-        const int pad        = padding_for_radius(radius);
-        const Planes3 lab    = deinterleave(input_pixels(job, 0), job->width, job->height,
-                                            pad, cache_friendly_stride(job->width));
+        const int pad = padding_for_radius(radius);
+        const Planes3 lab =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad,
+                         cache_friendly_stride(job->width), job->nthreads);
         const double sigma_d = job->params[kSigmaD];
         const Planes3 estimate =
             gaussian_prefilter(lab, job->params[kPreScale] * sigma_d, pad, job->nthreads);

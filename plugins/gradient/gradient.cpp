@@ -71,15 +71,17 @@ struct GradientKernel {
     }
 };
 
-Plane gradient_presence(const Planes3& gradient, int pad)
+Plane gradient_presence(const Planes3& gradient, int pad, int nthreads)
 {
     Plane has(gradient.stride, gradient.height, pad);
-    for (size_t i = 0, n = gradient.size(); i < n; ++i) {
-        const float g2 = gradient.c[0][i] * gradient.c[0][i] +
-                         gradient.c[1][i] * gradient.c[1][i] +
-                         gradient.c[2][i] * gradient.c[2][i];
-        has[i] = g2 > 0.5f ? 1.0f : 0.0f; // unit or zero, never in between
-    }
+    for_each_row(gradient.height, nthreads, [&](int y) {
+        for (size_t i = gradient.index(0, y), end = i + gradient.stride; i < end; ++i) {
+            const float g2 = gradient.c[0][i] * gradient.c[0][i] +
+                             gradient.c[1][i] * gradient.c[1][i] +
+                             gradient.c[2][i] * gradient.c[2][i];
+            has[i] = g2 > 0.5f ? 1.0f : 0.0f; // unit or zero, never in between
+        }
+    });
     return has;
 }
 
@@ -88,13 +90,14 @@ int run(const gkd_filter_job* job)
     return run_window_filter(job, "gradient", [job](int radius) {
         if (!input_pixels(job, 1))
             return fail(job, "gradient: no gradient layer was passed");
-        const int pad     = padding_for_radius(radius);
-        const Planes3 lab = deinterleave(input_pixels(job, 0), job->width, job->height,
-                                         pad, cache_friendly_stride(job->width));
+        const int pad = padding_for_radius(radius);
+        const Planes3 lab =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad,
+                         cache_friendly_stride(job->width), job->nthreads);
         const Planes3 gradient =
             deinterleave(input_pixels(job, 1), job->width, job->height, pad,
-                         cache_friendly_stride(job->width));
-        const Plane has = gradient_presence(gradient, pad);
+                         cache_friendly_stride(job->width), job->nthreads);
+        const Plane has = gradient_presence(gradient, pad, job->nthreads);
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         auto scale = [job](int param) {
             return vfloat(float(log2_gaussian_scale(job->params[param])));

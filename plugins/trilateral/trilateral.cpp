@@ -129,17 +129,19 @@ void trilateral_pass(const Planes3& lab, double sigma_s, const gkd_filter_job& j
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "trilateral", [job](int radius) {
-        const int pad       = padding_for_radius(radius);
-        const Planes3 noisy = deinterleave(input_pixels(job, 0), job->width, job->height,
-                                           pad, cache_friendly_stride(job->width));
+        const int pad = padding_for_radius(radius);
+        const Planes3 noisy =
+            deinterleave(input_pixels(job, 0), job->width, job->height, pad,
+                         cache_friendly_stride(job->width), job->nthreads);
         // The second pass reads the first's result over its windows, and
         // the impulse detector one pixel beyond them.
         const PixelRegion region = job_region(job);
         trilateral_pass(noisy, job->params[kSigmaS], *job, radius,
                         region.grown(radius + 1, job->width, job->height),
                         output_pixels(job, 0));
-        const Planes3 first = deinterleave(output_pixels(job, 0), job->width, job->height,
-                                           pad, cache_friendly_stride(job->width));
+        const Planes3 first =
+            deinterleave(output_pixels(job, 0), job->width, job->height, pad,
+                         cache_friendly_stride(job->width), job->nthreads);
         trilateral_pass(first, job->params[kSigmaS2], *job, radius, region,
                         output_pixels(job, 0));
         return 0;

@@ -183,16 +183,18 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
                   Progress& progress)
 {
     const int w = job->width, h = job->height;
-    const size_t n        = size_t(w) * h;
-    const Planes3 half_a  = deinterleave(input_pixels(job, a), w, h, 0);
-    const Planes3 half_b  = deinterleave(input_pixels(job, b), w, h, 0);
-    Planes3 half_variance = deinterleave(input_pixels(job, variance), w, h, 0);
+    const size_t n       = size_t(w) * h;
+    const Planes3 half_a = deinterleave(input_pixels(job, a), w, h, 0, w, job->nthreads);
+    const Planes3 half_b = deinterleave(input_pixels(job, b), w, h, 0, w, job->nthreads);
+    Planes3 half_variance =
+        deinterleave(input_pixels(job, variance), w, h, 0, w, job->nthreads);
     for (int c = 0; c < 3; ++c) // of a half's mean: twice that of the whole
         for (size_t i = 0; i < half_variance.size(); ++i)
             half_variance.c[c][i] *= 2;
-    const Planes3 guide_direct = deinterleave(input_pixels(job, kGuideDirect), w, h, 0);
+    const Planes3 guide_direct =
+        deinterleave(input_pixels(job, kGuideDirect), w, h, 0, w, job->nthreads);
     const Planes3 guide_indirect =
-        deinterleave(input_pixels(job, kGuideIndirect), w, h, 0);
+        deinterleave(input_pixels(job, kGuideIndirect), w, h, 0, w, job->nthreads);
     const std::vector<Planes3View> guides = {guide_direct.view(), guide_indirect.view()};
 
     const RegressionInputs inputs[2] = {

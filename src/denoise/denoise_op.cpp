@@ -453,19 +453,28 @@ PixelBox mask_bounds(const std::vector<float>& mask, int width, int height,
     return box;
 }
 
+/// Where a filter's result is used: a box and, within it, the pixels
+/// (LayerImages' used; empty: all of the box).
+struct FilterRegion {
+    PixelBox box;
+    std::vector<unsigned char> pixels;
+};
+
 /// Runs `plugin` on `inputs`, for the pixels of `region`. A filter of Lab
 /// reads "indirect_lab" (to_lab) and its result is brought back to linear;
 /// the result is, per light layer it filtered ("direct", "indirect"), that
 /// layer in linear RGB, zero where the plugin left it.
 bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
-                const Inputs& inputs, const PixelBox& region, const DenoiseParams& params,
-                const std::string& space, const std::string& xyz_space, int nthreads,
+                const Inputs& inputs, const FilterRegion& region,
+                const DenoiseParams& params, const std::string& space,
+                const std::string& xyz_space, int nthreads,
                 std::map<std::string, std::vector<float>>& results, std::string& error,
                 const CancelCheck& progress = {})
 {
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
-    layers.region = region;
+    layers.region = region.box;
+    layers.used   = region.pixels.empty() ? nullptr : region.pixels.data();
     for (const auto& [name, data] : inputs.layers)
         layers.inputs[name] = data.data();
     for (const gkd_layer_desc& l : plugin.outputs()) {
@@ -638,26 +647,47 @@ bool average_over_window(const FilterSetup& filters, const ImageSpec& spec,
 }
 
 /// Where each filter's result is used: for the paper's filters, the chosen
-/// one where mask > 0 and the bilateral where mask < 1, each as the bounding
-/// box of those pixels (empty: the filter does not run). The filters compute
-/// only there, with the same result as over the whole frame
-/// (GKDENOISE_WHOLE_FRAME=1 runs them whole, to check that).
-void filter_regions(const FilterSetup& filters, const Inputs& inputs, PixelBox& medium,
-                    PixelBox& empty)
+/// one where mask > 0 and the bilateral where mask < 1; any other filter
+/// everywhere. The filters compute only there, with the same result as over
+/// the whole frame (GKDENOISE_WHOLE_FRAME=1 runs them whole, to check that).
+bool chosen_pixel(float mask)
 {
-    const PixelBox whole{0, 0, inputs.width, inputs.height};
-    medium = whole;
-    empty  = PixelBox{};
-    if (!filters.bilateral) return;
-    const std::vector<float>& mask = inputs.at("mask");
-    medium =
-        mask_bounds(mask, inputs.width, inputs.height, [](float m) { return m > 0; });
-    empty = mask_bounds(mask, inputs.width, inputs.height, [](float m) { return m < 1; });
+    return mask > 0;
+}
+bool fallback_pixel(float mask)
+{
+    return mask < 1;
+}
+
+bool whole_frame_requested()
+{
     const char* whole_frame = std::getenv("GKDENOISE_WHOLE_FRAME");
-    if (whole_frame && std::string(whole_frame) == "1") {
-        if (!medium.empty()) medium = whole;
-        if (!empty.empty()) empty = whole;
-    }
+    return whole_frame && std::string(whole_frame) == "1";
+}
+
+/// The bounding box of the pixels that `used` accepts (empty: the filter
+/// does not run).
+PixelBox used_box(const Inputs& inputs, bool (*used)(float))
+{
+    const PixelBox box =
+        mask_bounds(inputs.at("mask"), inputs.width, inputs.height, used);
+    return whole_frame_requested() && !box.empty()
+               ? PixelBox{0, 0, inputs.width, inputs.height}
+               : box;
+}
+
+/// `box` and the pixels in it that `used` accepts, a byte each: made just
+/// before the filter runs and let go of after it, so that the two filters'
+/// are never held at once.
+FilterRegion used_region(const Inputs& inputs, const PixelBox& box, bool (*used)(float))
+{
+    FilterRegion region{box, {}};
+    if (whole_frame_requested()) return region;
+    const std::vector<float>& mask = inputs.at("mask");
+    region.pixels.resize(mask.size());
+    parallel_for(size_t(0), mask.size(),
+                 [&](size_t i) { region.pixels[i] = used(mask[i]); });
+    return region;
 }
 
 bool read_by_a_filter(const FilterSetup& filters, const std::string& layer)
@@ -714,8 +744,10 @@ bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
                   const std::string& xyz_space, int nthreads, ProgressBar& progress,
                   std::map<std::string, std::vector<float>>& filtered, std::string& error)
 {
-    PixelBox medium, empty;
-    filter_regions(filters, inputs, medium, empty);
+    const PixelBox whole{0, 0, inputs.width, inputs.height};
+    const PixelBox medium = filters.bilateral ? used_box(inputs, chosen_pixel) : whole;
+    const PixelBox empty =
+        filters.bilateral ? used_box(inputs, fallback_pixel) : PixelBox{};
     const bool any_medium = !medium.empty(), any_empty = !empty.empty();
     long long filter_steps            = 0; // of the chosen filter's 80, shown so far
     const CancelCheck filter_progress = [&](double fraction) {
@@ -726,13 +758,15 @@ bool filter_frame(const FilterSetup& filters, const Inputs& inputs,
     };
     std::map<std::string, std::vector<float>> fallback;
     if (any_medium &&
-        !run_filter(*filters.chosen, filters.chosen_values, inputs, medium, params, space,
-                    xyz_space, nthreads, filtered, error, filter_progress))
+        !run_filter(*filters.chosen, filters.chosen_values, inputs,
+                    filters.bilateral ? used_region(inputs, medium, chosen_pixel)
+                                      : FilterRegion{whole, {}},
+                    params, space, xyz_space, nthreads, filtered, error, filter_progress))
         return false;
     progress.advance(80 - filter_steps);
-    if (any_empty &&
-        !run_filter(*filters.bilateral, filters.bilateral_values, inputs, empty, params,
-                    space, xyz_space, nthreads, fallback, error))
+    if (any_empty && !run_filter(*filters.bilateral, filters.bilateral_values, inputs,
+                                 used_region(inputs, empty, fallback_pixel), params,
+                                 space, xyz_space, nthreads, fallback, error))
         return false;
     progress.advance(10);
     if (!any_medium)

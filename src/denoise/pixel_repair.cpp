@@ -2,15 +2,47 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <utility>
 #include <vector>
 
+#include <OpenImageIO/parallel.h>
+
 namespace gk {
+
+namespace {
+
+/// Whether `holds(begin, end)` is true of every chunk of [0, count), checked
+/// on OIIO's pool (which --threads bounds); chunks after a failed one stop
+/// early.
+template <class Holds>
+bool holds_everywhere(size_t count, const Holds& holds)
+{
+    std::atomic<bool> failed{false};
+    OIIO::parallel_for_chunked(
+        int64_t(0), int64_t(count), 0, [&](int64_t i0, int64_t i1) {
+            if (!failed.load(std::memory_order_relaxed) && !holds(size_t(i0), size_t(i1)))
+                failed.store(true, std::memory_order_relaxed);
+        });
+    return !failed.load();
+}
+
+} // namespace
+
+bool all_finite(const float* values, size_t count)
+{
+    return holds_everywhere(count, [values](size_t i0, size_t i1) {
+        return std::all_of(values + i0, values + i1,
+                           [](float v) { return std::isfinite(v); });
+    });
+}
 
 NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xorigin,
                                  int yorigin)
 {
+    if (all_finite(pixels3, 3 * size_t(width) * height)) return {};
     auto finite = [&](int x, int y) {
         const float* p = pixels3 + 3 * (size_t(y) * width + x);
         return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]);
@@ -51,6 +83,18 @@ void normalise_directions(float* v, size_t count)
         for (int c = 0; c < 3; ++c)
             v[i + c] = float(v[i + c] * scale);
     }
+}
+
+bool directions_normalised(const float* v, size_t count)
+{
+    return holds_everywhere(count, [v](size_t i0, size_t i1) {
+        for (size_t i = i0; i < i1; ++i) {
+            float unit[3] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+            normalise_directions(unit, 1);
+            if (std::memcmp(unit, v + 3 * i, sizeof unit) != 0) return false;
+        }
+        return true;
+    });
 }
 
 } // namespace gk

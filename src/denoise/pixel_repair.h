@@ -13,6 +13,10 @@ struct NonFiniteReport {
     int first_x = 0, first_y = 0; // image coordinates of the first one
 };
 
+/// Whether all `count` values are finite. Read in parallel chunks: a clean
+/// frame, the usual case, then costs one pass on every thread we are given.
+bool all_finite(const float* values, size_t count);
+
 /// Replaces each pixel of interleaved 3-channel data that has a NaN or Inf
 /// component by the mean of its finite 3x3 neighbours (0 if it has none), so
 /// one bad sample cannot spread through a filter window. Reads only the
@@ -25,5 +29,9 @@ NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xori
 /// has no usable direction (zero, tiny, NaN, Inf). Renders average unit
 /// gradients over a pixel, which shortens them.
 void normalise_directions(float* vectors3, size_t count);
+
+/// Whether normalise_directions would leave each of `count` 3-vectors as it
+/// is, bit for bit. In parallel chunks, like all_finite.
+bool directions_normalised(const float* vectors3, size_t count);
 
 } // namespace gk

@@ -425,16 +425,8 @@ std::vector<float> repaired_input(const gkd_layer_desc& layer, const float* pixe
 /// that rounding would move counts as changed).
 bool needs_repair(const gkd_layer_desc& layer, const float* pixels, size_t n)
 {
-    const size_t values = n * size_t(layer.channels);
-    if (!std::all_of(pixels, pixels + values, [](float v) { return std::isfinite(v); }))
-        return true;
-    if (std::string(layer.name) != "gradient") return false;
-    for (size_t i = 0; i < values; i += 3) {
-        float v[3] = {pixels[i], pixels[i + 1], pixels[i + 2]};
-        normalise_directions(v, 1);
-        if (std::memcmp(v, pixels + i, sizeof v) != 0) return true;
-    }
-    return false;
+    if (!all_finite(pixels, n * size_t(layer.channels))) return true;
+    return std::string(layer.name) == "gradient" && !directions_normalised(pixels, n);
 }
 
 /// The C progress callback's context: the host's CancelCheck.
@@ -509,8 +501,9 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
     job.region_x_begin   = std::clamp(layers.region.x_begin, 0, width - 1);
     job.region_y_begin   = std::clamp(layers.region.y_begin, 0, height - 1);
     job.region_x_end     = std::clamp(layers.region.x_end, job.region_x_begin + 1, width);
-    job.region_y_end = std::clamp(layers.region.y_end, job.region_y_begin + 1, height);
-    int status       = GKD_RUN_FAILED;
+    job.region_y_end  = std::clamp(layers.region.y_end, job.region_y_begin + 1, height);
+    job.region_pixels = layers.used;
+    int status        = GKD_RUN_FAILED;
     {
         CrashAttribution culprit("filter plugin '" + name_ + "' (" + path_ + "), in run");
         status = desc_->run(&job);

@@ -31,6 +31,10 @@ struct LayerImages {
     /// plugin may leave the rest of its outputs as given.
     PixelBox region{0, 0, std::numeric_limits<int>::max(),
                     std::numeric_limits<int>::max()};
+    /// Within `region`, the pixels whose output is used, if not all: one
+    /// byte per pixel of the image, nonzero where used (gkd_filter_job's
+    /// region_pixels). Null: every pixel of the region.
+    const unsigned char* used = nullptr;
 };
 
 /// Called with the fraction done; returning true asks the plugin to stop.

@@ -143,23 +143,29 @@ TEST_CASE(
     Fixture f;
     const std::string filter =
         GENERATE("gradient", "bilateral", "extbilateral", "trilateral");
-    // Mask 0, mask 1, and a disc of medium with a soft edge in a 40x32 frame,
-    // so that each filter's bounding box is a part of the frame.
-    const float constant = GENERATE(0.0f, 1.0f, -1.0f);
+    // Mask 0, mask 1, and discs of medium with a soft edge in a 40x32 frame:
+    // a small one, so that each filter's bounding box is a part of the
+    // frame, and a large one whose middle is further than the window's
+    // radius from any pixel with mask < 1, so that the bilateral skips it.
+    const float constant = GENERATE(0.0f, 1.0f, -8.0f, -15.0f);
     ImageBuf src         = test::make_render({40, 32, std::max(constant, 0.0f)});
     if (constant < 0) {
         const int mask = src.spec().channelindex("mask.Y");
         REQUIRE(mask >= 0);
+        const float cx = constant < -8 ? 20.0f : 24.0f,
+                    cy = constant < -8 ? 16.0f : 12.0f;
         for (int y = 0; y < 32; ++y)
             for (int x = 0; x < 40; ++x) {
-                const float d = std::hypot(x - 24.0f, y - 12.0f);
+                const float d = std::hypot(x - cx, y - cy);
                 float pixel[64];
                 src.getpixel(x, y, pixel, src.nchannels());
-                pixel[mask] = std::clamp(8.0f - d, 0.0f, 1.0f);
+                pixel[mask] = std::clamp(-constant - d, 0.0f, 1.0f);
                 src.setpixel(x, y, pixel, src.nchannels());
             }
     }
-    INFO(filter << ", mask " << (constant < 0 ? "disc" : std::to_string(constant)));
+    INFO(filter << ", mask "
+                << (constant < 0 ? "disc of radius " + std::to_string(-constant)
+                                 : std::to_string(constant)));
     REQUIRE(src.nchannels() <= 64);
     ::setenv("GKDENOISE_WHOLE_FRAME", "1", 1);
     const ImageBuf whole = denoised(f, src, filter);

@@ -119,12 +119,14 @@ inline std::vector<float> run_filter(const std::string& name, const LabImage& im
     return out;
 }
 
-/// Runs filter `name` for the pixels of `region` (LayerImages' region); the
-/// rest of the output holds what the host passed (zeros) or whatever the
-/// plugin computed beyond the region.
+/// Runs filter `name` for the pixels of `region` (LayerImages' region) and,
+/// if given, only those of them that `used` marks; the rest of the output
+/// holds what the host passed (zeros) or whatever the plugin computed
+/// beyond the region.
 inline std::vector<float> run_filter_in_region(const std::string& name,
                                                const LabImage& img,
-                                               const PixelBox& region, int nthreads = 2)
+                                               const PixelBox& region, int nthreads = 2,
+                                               const unsigned char* used = nullptr)
 {
     std::string error;
     const FilterPlugin* plugin = built_plugins().find(name, error);
@@ -135,6 +137,7 @@ inline std::vector<float> run_filter_in_region(const std::string& name,
     std::vector<float> out(img.lab.size(), 0.0f);
     LayerImages layers;
     layers.region                  = region;
+    layers.used                    = used;
     layers.inputs["indirect_lab"]  = img.lab.data();
     layers.inputs["gradient"]      = img.gradient.data();
     layers.outputs["indirect_lab"] = out.data();

@@ -451,6 +451,57 @@ TEST_CASE(
     }
 }
 
+TEST_CASE("a filter run for some pixels of a region gives the whole-frame run's pixels "
+          "there, bit for bit, and skips blocks with none of them")
+{
+    const std::string name =
+        GENERATE("bilateral", "extbilateral", "trilateral", "gradient");
+    const int width = 75, height = 57;
+    const LabImage img = noisy_image(width, height, 12);
+    const auto whole   = run_filter(name, img, {});
+    // Two discs far apart (so that whole blocks of kLanes <= 16 pixels
+    // between them lie outside both), one ring, scattered single pixels.
+    std::minstd_rand rng(5);
+    const auto disc = [](int x, int y, float cx, float cy, float r) {
+        return std::hypot(x - cx, y - cy) < r;
+    };
+    const std::vector<std::pair<const char*, std::function<bool(int, int)>>> patterns = {
+        {"two discs",
+         [&](int x, int y) { return disc(x, y, 10, 20, 9) || disc(x, y, 64, 30, 9); }},
+        {"ring",
+         [&](int x, int y) { return disc(x, y, 37, 28, 26) && !disc(x, y, 37, 28, 20); }},
+        {"scattered", [&](int, int) { return rng() % 50 == 0; }},
+    };
+    for (const auto& [label, selected] : patterns) {
+        INFO(name << ", " << label);
+        std::vector<unsigned char> used(size_t(width) * height, 0);
+        PixelBox box{width, height, 0, 0};
+        for (int y = 0; y < height; ++y)
+            for (int x = 0; x < width; ++x)
+                if (selected(x, y)) {
+                    used[size_t(y) * width + x] = 1;
+                    box = {std::min(box.x_begin, x), std::min(box.y_begin, y),
+                           std::max(box.x_end, x + 1), std::max(box.y_end, y + 1)};
+                }
+        REQUIRE(!box.empty());
+        const auto part  = run_filter_in_region(name, img, box, 2, used.data());
+        size_t differing = 0, used_count = 0;
+        for (size_t p = 0; p < used.size(); ++p) {
+            if (!used[p]) continue;
+            ++used_count;
+            differing += std::memcmp(&part[3 * p], &whole[3 * p], 3 * sizeof(float)) != 0;
+        }
+        CHECK(used_count > 0);
+        CHECK(differing == 0);
+        // Columns 32..47 of row 20 are 16-aligned and far from both discs: no
+        // block there holds a used pixel, so nothing was written. (The
+        // trilateral filter's first pass covers the whole box.)
+        if (std::string(label) == "two discs" && name != "trilateral")
+            for (int x = 32; x < 48; ++x)
+                CHECK(part[3 * (size_t(20) * width + x)] == 0.0f);
+    }
+}
+
 TEST_CASE("the filters give the same result on one thread and on several")
 {
     const std::string name =
