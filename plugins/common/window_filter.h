@@ -22,6 +22,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include <OpenImageIO/fmath.h>
@@ -56,13 +57,19 @@ constexpr int kLanes = vfloat::elements;
 class Plane {
 public:
     Plane() = default;
+    /// Zeroed on OIIO's threads: a vector's zeroing on one thread, with the
+    /// first touch of fresh memory, took a fifth of a 2K gradient run.
     Plane(int stride, int height, int pad)
-        : storage_(size_t(stride) * height + 2 * size_t(pad) + kStaggerFloats, 0.0f),
-          offset_(pad + next_stagger())
+        : size_(size_t(stride) * height + 2 * size_t(pad) + kStaggerFloats),
+          storage_(new float[size_]), offset_(pad + next_stagger())
     {
+        OIIO::parallel_for_chunked(
+            int64_t(0), int64_t(size_), 0, [&](int64_t b, int64_t e) {
+                std::fill(storage_.get() + b, storage_.get() + e, 0.0f);
+            });
     }
-    float* data() { return storage_.data() + offset_; }
-    const float* data() const { return storage_.data() + offset_; }
+    float* data() { return storage_.get() + offset_; }
+    const float* data() const { return storage_.get() + offset_; }
     float& operator[](size_t i) { return data()[i]; }
     float operator[](size_t i) const { return data()[i]; }
 
@@ -75,7 +82,8 @@ private:
         return kLineFloats * int(planes.fetch_add(1, std::memory_order_relaxed) % 16);
     }
 
-    std::vector<float> storage_;
+    size_t size_ = 0;
+    std::unique_ptr<float[]> storage_;
     int offset_ = 0; // of the first row in storage_
 };
 

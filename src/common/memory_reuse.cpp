@@ -1,6 +1,10 @@
 #include "common/memory_reuse.h"
 
+#include <atomic>
 #include <climits>
+#include <cstdlib>
+
+#include <OpenImageIO/parallel.h>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -8,12 +12,30 @@
 
 namespace gk {
 
+namespace {
+std::atomic<bool> reusing{false};
+}
+
 void reuse_freed_memory()
 {
 #if defined(__GLIBC__)
     mallopt(M_MMAP_MAX, 0);             // no block gets a mapping of its own
     mallopt(M_TRIM_THRESHOLD, INT_MAX); // and the heap's free top stays
+    reusing = true;
 #endif
+}
+
+void fault_in_heap(size_t bytes)
+{
+    if (!reusing || bytes == 0) return;
+    auto* block = static_cast<volatile char*>(std::malloc(bytes));
+    if (!block) return;
+    constexpr int64_t kPage = 4096;
+    OIIO::parallel_for_chunked(int64_t(0), int64_t(bytes), 0, [&](int64_t b, int64_t e) {
+        for (int64_t i = b / kPage * kPage; i < e; i += kPage)
+            block[i] = 0;
+    });
+    std::free(const_cast<char*>(block));
 }
 
 } // namespace gk

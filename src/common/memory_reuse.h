@@ -2,6 +2,8 @@
 // kernel and faulted in again.
 #pragma once
 
+#include <cstddef>
+
 namespace gk {
 
 /// From now on, large blocks come from malloc's heap rather than from
@@ -14,5 +16,14 @@ namespace gk {
 /// the heap left gaps that raised the 4K peak by 16 MiB. No-op where the C
 /// library is not glibc.
 void reuse_freed_memory();
+
+/// Faults in `bytes` of free heap on OIIO's threads and leaves them free, so
+/// that the allocations of that much which follow get memory already mapped.
+/// A vector zeroes its memory on one thread, and at 2K the first touch of the
+/// layers read out of the frame, 200 MB, took 0.145 s of a 0.23 s stage.
+/// Only once reuse_freed_memory() is in effect (otherwise a no-op: the block
+/// would be unmapped when freed). It maps no more than those allocations
+/// would, so the peak is unchanged.
+void fault_in_heap(size_t bytes);
 
 } // namespace gk

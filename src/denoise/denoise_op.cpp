@@ -13,9 +13,11 @@
 #include <OpenImageIO/timer.h>
 
 #include "common/aov_layers.h"
+#include "common/memory_reuse.h"
 #include "common/progress.h"
 #include "denoise/deep_redistribute.h"
 #include "denoise/input_checks.h"
+#include "denoise/pixel_repair.h"
 #include "denoise/renderer_presets.h"
 #include "denoise/temporal_window.h"
 
@@ -477,6 +479,7 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
     layers.used   = region.pixels.empty() ? nullptr : region.pixels.data();
     for (const auto& [name, data] : inputs.layers)
         layers.inputs[name] = data.data();
+    fault_in_heap(plugin.outputs().size() * n * 3 * sizeof(float));
     for (const gkd_layer_desc& l : plugin.outputs()) {
         const std::string light = light_of(l.name);
         results[light].assign(n * 3, 0.0f);
@@ -493,9 +496,9 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
     // Its inputs were finite, so a NaN out is the plugin's bug: refuse to
     // write it rather than spread it into the beauty.
     for (const auto& [light, pixels] : results) {
+        if (all_finite(pixels.data(), pixels.size())) continue;
         const auto bad = std::find_if(pixels.begin(), pixels.end(),
                                       [](float v) { return !std::isfinite(v); });
-        if (bad == pixels.end()) continue;
         const size_t pixel = size_t(bad - pixels.begin()) / 3;
         error = format("filter '{}' ({}) returned {} non-finite value(s) for layer '{}', "
                        "the first at x={}, y={} of the region, from finite inputs; "

@@ -1,5 +1,7 @@
 #include "denoise/layer_lookup.h"
 
+#include "common/memory_reuse.h"
+
 #include <algorithm>
 
 #include <OpenImageIO/parallel.h>
@@ -90,6 +92,10 @@ std::vector<float> read_channels(const ImageBuf& buf, ROI roi,
 std::vector<std::vector<float>>
 read_channel_sets(const ImageBuf& buf, ROI roi, const std::vector<std::vector<int>>& sets)
 {
+    size_t floats = 0;
+    for (const std::vector<int>& channels : sets)
+        floats += size_t(roi.npixels()) * channels.size();
+    fault_in_heap(floats * sizeof(float)); // in parallel, not as they are zeroed
     std::vector<std::vector<float>> data;
     for (const std::vector<int>& channels : sets)
         data.emplace_back(size_t(roi.npixels()) * channels.size());
