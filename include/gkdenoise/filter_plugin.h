@@ -119,9 +119,11 @@ typedef struct gkd_filter_job {
      * from an older host and covers the whole image (plugin_job.h's
      * job_region() reads it so). */
     int region_x_begin, region_y_begin, region_x_end, region_y_end;
-    /* Within that box, the pixels whose result the host uses, if not all:
-     * width*height bytes, row-major, nonzero where used; NULL for every pixel
-     * of the box. For the paper's filters the host marks mask > 0 for the
+    /* Within that box, the pixels whose result the host uses, if not all: a
+     * bit per pixel, set where used, bit x % 8 of byte
+     * y * ((width + 7) / 8) + x / 8 (rows start on a byte); NULL for every
+     * pixel of the box. (Bits, not bytes: at 4K a byte map was 16 MB of a
+     * peak held to 1.6x the input.) For the paper's filters the host marks mask > 0 for the
      * chosen filter and mask < 1 for the bilateral, so neither computes
      * inside the other's part of a cloud. Appended within version 2, like
      * the box (job_region() reads both). */

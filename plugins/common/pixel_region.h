@@ -14,10 +14,10 @@ namespace gkf {
 /// only those of its pixels whose byte there is nonzero.
 struct PixelRegion {
     int x_begin = 0, y_begin = 0, x_end = 0, y_end = 0;
-    /// One byte per pixel of the whole image, rows `image_width` apart; null:
-    /// every pixel of the box.
+    /// A bit per pixel of the whole image (gkd_filter_job's region_pixels),
+    /// rows `row_bytes` apart; null: every pixel of the box.
     const unsigned char* used = nullptr;
-    int image_width           = 0;
+    size_t row_bytes          = 0;
 
     static PixelRegion whole(int width, int height) { return {0, 0, width, height}; }
 
@@ -37,9 +37,10 @@ struct PixelRegion {
         x1 = std::min(x1, x_end);
         if (x0 >= x1) return false;
         if (!used) return true;
-        const unsigned char* row = used + size_t(y) * image_width;
-        return std::find_if(row + x0, row + x1, [](unsigned char u) { return u != 0; }) !=
-               row + x1;
+        const unsigned char* row = used + size_t(y) * row_bytes;
+        for (int x = x0; x < x1; ++x)
+            if (row[x / 8] & (1u << (x % 8))) return true;
+        return false;
     }
 };
 
@@ -56,8 +57,8 @@ inline PixelRegion job_region(const gkd_filter_job* job)
     if (!(r.x_begin < r.x_end && r.y_begin < r.y_end)) return whole;
     if (job->struct_size >=
         offsetof(gkd_filter_job, region_pixels) + sizeof(job->region_pixels)) {
-        r.used        = job->region_pixels;
-        r.image_width = job->width;
+        r.used      = job->region_pixels;
+        r.row_bytes = (size_t(job->width) + 7) / 8;
     }
     return r;
 }

@@ -136,21 +136,24 @@ inline void accumulate_block(const Kernel& kernel, const Planes3& src,
 /// pixels come out bit for bit as over the whole image.
 class CentreBlocks {
 public:
-    CentreBlocks(const PixelRegion& region, int width, int height, int radius)
+    CentreBlocks(const PixelRegion& region, int width, int height, int radius,
+                 int nthreads)
         : blocks_((width + kLanes - 1) / kLanes), needed_(size_t(height) * blocks_, 0)
     {
         // reach[y][b]: the region has a pixel in row y within the columns
         // that block b adds to.
         std::vector<unsigned char> reach(size_t(height) * blocks_, 0);
-        for (int y = region.y_begin; y < region.y_end; ++y)
+        for_each_row(height, nthreads, [&](int y) {
             for (int b = 0; b < blocks_; ++b)
                 reach[size_t(y) * blocks_ + b] =
                     region.any_used(b * kLanes - radius, (b + 1) * kLanes + radius, y);
-        for (int y = std::max(0, region.y_begin - radius); y < region.y_end; ++y)
+        });
+        for_each_row(height, nthreads, [&](int y) {
             for (int reached = y; reached <= std::min(y + radius, height - 1); ++reached)
                 for (int b = 0; b < blocks_; ++b)
                     needed_[size_t(y) * blocks_ + b] |=
                         reach[size_t(reached) * blocks_ + b];
+        });
     }
     bool needed(int x0, int y) const
     {
@@ -187,7 +190,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
     const TapList taps{half.data(), half.size()};
     SumPlanes storage(src.stride, src.height, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
-    const CentreBlocks centres(region, src.width, src.height, r);
+    const CentreBlocks centres(region, src.width, src.height, r, nthreads);
 
     // Bands two apart never touch the same sum (symmetric_band_rows), so
     // the even bands run in parallel, then the odd ones.

@@ -4,6 +4,8 @@
 #include <climits>
 #include <cstdlib>
 
+#include <sys/mman.h>
+
 #include <OpenImageIO/parallel.h>
 
 #if defined(__GLIBC__)
@@ -36,6 +38,19 @@ void fault_in_heap(size_t bytes)
             block[i] = 0;
     });
     std::free(const_cast<char*>(block));
+}
+
+void* map_pages(size_t bytes)
+{
+    void* block =
+        mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (block == MAP_FAILED) throw std::bad_alloc();
+    return block;
+}
+
+void unmap_pages(void* block, size_t bytes)
+{
+    munmap(block, bytes);
 }
 
 } // namespace gk

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <new>
 
 namespace gk {
 
@@ -25,5 +26,36 @@ void reuse_freed_memory();
 /// would be unmapped when freed). It maps no more than those allocations
 /// would, so the peak is unchanged.
 void fault_in_heap(size_t bytes);
+
+/// Pages mapped for one block and unmapped when it is freed, never the heap:
+/// for a small buffer made among frame-sized planes. Once
+/// reuse_freed_memory() is in effect, a 2 MB block from the heap can split
+/// the free space that a 64 MB plane would have reused, and the heap then
+/// grows by a plane (a 2 MB map of the pixels a 4K filter uses raised the
+/// peak by 60 MB).
+void* map_pages(size_t bytes);
+void unmap_pages(void* block, size_t bytes);
+
+template <class T>
+struct PageAllocator {
+    using value_type = T;
+    PageAllocator()  = default;
+    template <class U>
+    PageAllocator(const PageAllocator<U>&)
+    {
+    }
+    T* allocate(size_t n) { return static_cast<T*>(map_pages(n * sizeof(T))); }
+    void deallocate(T* p, size_t n) { unmap_pages(p, n * sizeof(T)); }
+    template <class U>
+    bool operator==(const PageAllocator<U>&) const
+    {
+        return true;
+    }
+    template <class U>
+    bool operator!=(const PageAllocator<U>&) const
+    {
+        return false;
+    }
+};
 
 } // namespace gk

@@ -456,10 +456,10 @@ PixelBox mask_bounds(const std::vector<float>& mask, int width, int height,
 }
 
 /// Where a filter's result is used: a box and, within it, the pixels
-/// (LayerImages' used; empty: all of the box).
+/// (LayerImages' used bits; empty: all of the box).
 struct FilterRegion {
     PixelBox box;
-    std::vector<unsigned char> pixels;
+    PixelBits pixels;
 };
 
 /// Runs `plugin` on `inputs`, for the pixels of `region`. A filter of Lab
@@ -497,8 +497,8 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
     // write it rather than spread it into the beauty.
     for (const auto& [light, pixels] : results) {
         if (all_finite(pixels.data(), pixels.size())) continue;
-        const auto bad = std::find_if(pixels.begin(), pixels.end(),
-                                      [](float v) { return !std::isfinite(v); });
+        const auto bad     = std::find_if(pixels.begin(), pixels.end(),
+                                          [](float v) { return !std::isfinite(v); });
         const size_t pixel = size_t(bad - pixels.begin()) / 3;
         error = format("filter '{}' ({}) returned {} non-finite value(s) for layer '{}', "
                        "the first at x={}, y={} of the region, from finite inputs; "
@@ -679,7 +679,7 @@ PixelBox used_box(const Inputs& inputs, bool (*used)(float))
                : box;
 }
 
-/// `box` and the pixels in it that `used` accepts, a byte each: made just
+/// `box` and the pixels in it that `used` accepts, a bit each: made just
 /// before the filter runs and let go of after it, so that the two filters'
 /// are never held at once.
 FilterRegion used_region(const Inputs& inputs, const PixelBox& box, bool (*used)(float))
@@ -687,9 +687,9 @@ FilterRegion used_region(const Inputs& inputs, const PixelBox& box, bool (*used)
     FilterRegion region{box, {}};
     if (whole_frame_requested()) return region;
     const std::vector<float>& mask = inputs.at("mask");
-    region.pixels.resize(mask.size());
-    parallel_for(size_t(0), mask.size(),
-                 [&](size_t i) { region.pixels[i] = used(mask[i]); });
+    region.pixels = used_pixel_bits(inputs.width, inputs.height, [&](int x, int y) {
+        return used(mask[size_t(y) * inputs.width + x]);
+    });
     return region;
 }
 

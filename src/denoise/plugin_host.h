@@ -9,7 +9,11 @@
 #include <string>
 #include <vector>
 
+#include <OpenImageIO/parallel.h>
+
 #include <gkdenoise/filter_plugin.h>
+
+#include "common/memory_reuse.h"
 
 namespace gk {
 
@@ -31,11 +35,30 @@ struct LayerImages {
     /// plugin may leave the rest of its outputs as given.
     PixelBox region{0, 0, std::numeric_limits<int>::max(),
                     std::numeric_limits<int>::max()};
-    /// Within `region`, the pixels whose output is used, if not all: one
-    /// byte per pixel of the image, nonzero where used (gkd_filter_job's
-    /// region_pixels). Null: every pixel of the region.
+    /// Within `region`, the pixels whose output is used, if not all: a bit
+    /// per pixel of the image, set where used, as gkd_filter_job's
+    /// region_pixels lays them out (used_pixel_bits). Null: every pixel of
+    /// the region.
     const unsigned char* used = nullptr;
 };
+
+/// A bit per pixel, in pages of its own (memory_reuse.h).
+using PixelBits = std::vector<unsigned char, PageAllocator<unsigned char>>;
+
+/// LayerImages' `used` for a width x height image: bit x % 8 of byte
+/// y * ((width + 7) / 8) + x / 8 is `used(x, y)`. Rows in parallel.
+template <class Used>
+PixelBits used_pixel_bits(int width, int height, const Used& used)
+{
+    const size_t row_bytes = (size_t(width) + 7) / 8;
+    PixelBits bits(row_bytes * size_t(height), 0);
+    OIIO::parallel_for(0, height, [&](int64_t y) {
+        unsigned char* row = bits.data() + size_t(y) * row_bytes;
+        for (int x = 0; x < width; ++x)
+            if (used(x, int(y))) row[x / 8] |= (1u << (x % 8));
+    });
+    return bits;
+}
 
 /// Called with the fraction done; returning true asks the plugin to stop.
 using CancelCheck = std::function<bool(double fraction)>;

@@ -484,7 +484,10 @@ TEST_CASE("a filter run for some pixels of a region gives the whole-frame run's 
                            std::max(box.x_end, x + 1), std::max(box.y_end, y + 1)};
                 }
         REQUIRE(!box.empty());
-        const auto part  = run_filter_in_region(name, img, box, 2, used.data());
+        const PixelBits bits = used_pixel_bits(width, height, [&](int x, int y) {
+            return used[size_t(y) * width + x] != 0;
+        });
+        const auto part      = run_filter_in_region(name, img, box, 2, bits.data());
         size_t differing = 0, used_count = 0;
         for (size_t p = 0; p < used.size(); ++p) {
             if (!used[p]) continue;
