@@ -509,9 +509,13 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
                        light, pixel % size_t(inputs.width), pixel / size_t(inputs.width));
         return false;
     }
+    // Only the region's rows: the rest is blended away (or, with no blend,
+    // the region is the whole frame).
+    const PixelBox& box = region.box;
     if (plugin.writes("indirect_lab") &&
-        !lab_to_rgb(*params.color, space, xyz_space, results["indirect"].data(),
-                    inputs.width, inputs.height, error))
+        !lab_to_rgb(*params.color, space, xyz_space,
+                    results["indirect"].data() + size_t(box.y_begin) * inputs.width * 3,
+                    inputs.width, box.y_end - box.y_begin, error))
         return false;
     return true;
 }

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
+#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 
 namespace gk {
@@ -31,21 +34,92 @@ std::string rgb(const float* v)
 
 // The share of pixels where `part` is brighter than `color` in a channel, and
 // the first such pixel.
+/// Reduces pixels [0, n) in fixed blocks: `partial(i0, i1)` for each block
+/// in parallel, then `combine(total, block_result)` in block order, so the
+/// result is the same on any number of threads. (Serial, the checks of a 2K
+/// frame's light layers took 30 ms.)
+template <class Partial, class Combine>
+auto reduce_pixels(size_t n, const Partial& partial, const Combine& combine)
+{
+    constexpr size_t kBlock = 1 << 16;
+    using Result            = decltype(partial(size_t(0), size_t(0)));
+    std::vector<Result> blocks((n + kBlock - 1) / kBlock);
+    OIIO::parallel_for(int64_t(0), int64_t(blocks.size()), [&](int64_t b) {
+        blocks[b] = partial(size_t(b) * kBlock, std::min(n, size_t(b + 1) * kBlock));
+    });
+    Result total{};
+    for (const Result& block : blocks)
+        combine(total, block);
+    return total;
+}
+
 double exceeding_share(const std::vector<float>& color, const std::vector<float>& part,
                        size_t& first)
 {
-    size_t count = 0, n = color.size() / 3;
-    first = n;
-    for (size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) {
-            const float v = color[3 * i + c];
-            if (part[3 * i + c] > v + kRelativeTolerance * std::abs(v) + 1e-6f) {
-                first = std::min(first, i);
-                ++count;
-                break;
+    struct Exceeding {
+        size_t count = 0, first = SIZE_MAX;
+    };
+    const size_t n       = color.size() / 3;
+    const Exceeding seen = reduce_pixels(
+        n,
+        [&](size_t i0, size_t i1) {
+            Exceeding e;
+            for (size_t i = i0; i < i1; ++i)
+                for (int c = 0; c < 3; ++c) {
+                    const float v = color[3 * i + c];
+                    if (part[3 * i + c] > v + kRelativeTolerance * std::abs(v) + 1e-6f) {
+                        e.first = std::min(e.first, i);
+                        ++e.count;
+                        break;
+                    }
+                }
+            return e;
+        },
+        [](Exceeding& total, const Exceeding& block) {
+            total.count += block.count;
+            total.first = std::min(total.first, block.first);
+        });
+    first = std::min(seen.first, n);
+    return n ? double(seen.count) / double(n) : 0.0;
+}
+
+/// How far colour - direct - indirect is from 0, summed, against the colour.
+struct SplitMismatch {
+    double missing = 0, total = 0, worst = -1;
+    size_t worst_at = 0;
+};
+
+SplitMismatch split_mismatch(const std::vector<float>& color,
+                             const std::vector<float>& direct,
+                             const std::vector<float>& indirect)
+{
+    return reduce_pixels(
+        color.size() / 3,
+        [&](size_t i0, size_t i1) {
+            SplitMismatch m;
+            for (size_t i = i0; i < i1; ++i) {
+                double pixel = 0;
+                for (int c = 0; c < 3; ++c) {
+                    const size_t k = 3 * i + c;
+                    pixel += std::abs(double(color[k]) - direct[k] - indirect[k]);
+                    m.total += std::abs(double(color[k]));
+                }
+                m.missing += pixel;
+                if (pixel > m.worst) {
+                    m.worst    = pixel;
+                    m.worst_at = i;
+                }
             }
-        }
-    return n ? double(count) / double(n) : 0.0;
+            return m;
+        },
+        [](SplitMismatch& all, const SplitMismatch& block) {
+            all.missing += block.missing;
+            all.total += block.total;
+            if (block.worst > all.worst) { // the first of equal ones, as serially
+                all.worst    = block.worst;
+                all.worst_at = block.worst_at;
+            }
+        });
 }
 
 } // namespace
@@ -69,21 +143,8 @@ check_light_split(const std::vector<float>& color, const std::vector<float>* dir
                       indirect_layer, percent(over), where(first),
                       rgb(&indirect[3 * first]), rgb(&color[3 * first]));
     if (!direct) return "";
-    double missing = 0, total = 0, worst = -1;
-    size_t worst_at = 0;
-    for (size_t i = 0; i < color.size() / 3; ++i) {
-        double pixel = 0;
-        for (int c = 0; c < 3; ++c) {
-            const size_t k = 3 * i + c;
-            pixel += std::abs(double(color[k]) - (*direct)[k] - indirect[k]);
-            total += std::abs(double(color[k]));
-        }
-        missing += pixel;
-        if (pixel > worst) {
-            worst    = pixel;
-            worst_at = i;
-        }
-    }
+    const auto [missing, total, worst, worst_at] =
+        split_mismatch(color, *direct, indirect);
     if (total <= 0 || missing <= kSplitMismatch * total) return "";
     const float* c = &color[3 * worst_at];
     float sum[3];
