@@ -338,6 +338,9 @@ struct Inputs {
     int width = 0, height = 0;
     std::vector<float> color;
     std::map<std::string, std::vector<float>> layers; // plugin layer name -> pixels
+    /// "color" and the 3-channel layers that were finite as read, so that
+    /// their channels in the frame need no repair when read again.
+    std::set<std::string> read_finite;
     const std::vector<float>& at(const std::string& name) const
     {
         return layers.at(name);
@@ -350,13 +353,14 @@ struct Inputs {
 };
 
 /// A colour or vector layer (3 channels) read over `roi` has its non-finite
-/// pixels repaired, with a warning naming `file_layer`.
-void repair_layer(std::vector<float>& data, size_t channels, const ROI& roi,
+/// pixels repaired, with a warning naming `file_layer`. True if it was
+/// checked and had none.
+bool repair_layer(std::vector<float>& data, size_t channels, const ROI& roi,
                   const std::string& file_layer,
                   const std::function<void(const std::string&)>& warn,
                   const std::string& label)
 {
-    if (channels != 3) return;
+    if (channels != 3) return false;
     NonFiniteReport bad =
         repair_nonfinite(data.data(), roi.width(), roi.height(), roi.xbegin, roi.ybegin);
     if (bad.count && warn)
@@ -364,6 +368,7 @@ void repair_layer(std::vector<float>& data, size_t channels, const ROI& roi,
                     "y={}); each replaced by the mean of its finite 3x3 "
                     "neighbours (0 if none) before filtering",
                     label, bad.count, file_layer, bad.first_x, bad.first_y));
+    return bad.count == 0;
 }
 
 /// Whether `role` is gkrender's own layer, which is what its name says by
@@ -416,12 +421,15 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
         }
     std::vector<std::vector<float>> read = read_channel_sets(in, roi, sets);
     out.color                            = std::move(read[0]);
-    repair_layer(out.color, sets[0].size(), roi, params.layers.color, params.warn, label);
+    if (repair_layer(out.color, sets[0].size(), roi, params.layers.color, params.warn,
+                     label))
+        out.read_finite.insert("color");
     for (size_t i = 0; i < names.size(); ++i) {
         const std::string& name      = names[i];
         const std::string file_layer = params.layers.file_layer(name);
         std::vector<float> data      = std::move(read[i + 1]);
-        repair_layer(data, sets[i + 1].size(), roi, file_layer, params.warn, label);
+        if (repair_layer(data, sets[i + 1].size(), roi, file_layer, params.warn, label))
+            out.read_finite.insert(name);
         if (name == "mask") {
             if (std::string problem =
                     check_mask(data, file_layer, own_layer(params, "mask"));
@@ -797,6 +805,60 @@ denoised_file_layers(const std::vector<std::string>& filtered_lights,
     return file_layers;
 }
 
+/// assemble's usual case in one pass over the frame: in place, float
+/// pixels, the whole frame, and the colour and each light layer either held
+/// in `inputs` or finite when read_inputs checked them (so that reading them
+/// again needs no repair). Per pixel it does what assemble does over the
+/// frame, in the same order (the "_denoised" channels are written before
+/// the colour and the light are read), so the result is the same, bit for
+/// bit; at 2K it saves a read of the frame and a write.
+bool assemble_in_one_pass(ImageBuf& frame, const ROI& roi, const LayerChannels& channels,
+                          const Inputs& inputs, const std::vector<std::string>& lights,
+                          const std::vector<std::vector<int>>& denoised,
+                          const std::map<std::string, std::vector<float>>& filtered)
+{
+    float* pixels = float_pixels(frame);
+    if (!pixels || roi != frame.roi() || channels.color.size() != 3 ||
+        !inputs.read_finite.count("color"))
+        return false;
+    struct Light {
+        const float* after;  // filtered, interleaved RGB
+        const float* kept;   // the linear light as read, or null: in the frame
+        const int* channels; // of the linear light in the frame
+        const int* denoised; // of its "_denoised" channels
+    };
+    std::vector<Light> parts;
+    for (size_t k = 0; k < lights.size(); ++k) {
+        const std::vector<float>* kept = inputs.find(lights[k]);
+        const std::vector<int>& file   = channels.layers.at(lights[k]);
+        if (file.size() != 3 || (!kept && !inputs.read_finite.count(lights[k])))
+            return false;
+        parts.push_back({filtered.at(lights[k]).data(), kept ? kept->data() : nullptr,
+                         file.data(), denoised[k].data()});
+    }
+    const size_t nc = size_t(frame.nchannels()), npixels = size_t(roi.npixels());
+    const int* colour = channels.color.data();
+    OIIO::parallel_for_chunked(
+        int64_t(0), int64_t(npixels), 0, [&](int64_t p0, int64_t p1) {
+            for (size_t p = size_t(p0); p < size_t(p1); ++p) {
+                float* pixel = pixels + p * nc;
+                for (const Light& l : parts)
+                    for (int c = 0; c < 3; ++c)
+                        pixel[l.denoised[c]] = l.after[3 * p + c];
+                float beauty[3] = {pixel[colour[0]], pixel[colour[1]], pixel[colour[2]]};
+                for (const Light& l : parts)
+                    for (int c = 0; c < 3; ++c) {
+                        const float linear =
+                            l.kept ? l.kept[3 * p + c] : pixel[l.channels[c]];
+                        beauty[c] += l.after[3 * p + c] - linear;
+                    }
+                for (int c = 0; c < 3; ++c)
+                    pixel[colour[c]] = beauty[c];
+            }
+        });
+    return true;
+}
+
 /// `in` with "<layer>_denoised" per filtered light layer, and the colour with
 /// each filtered light layer swapped for its filtered version; into `out`,
 /// which may be `in` itself.
@@ -813,6 +875,9 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
     std::vector<std::vector<int>> denoised;
     if (!add_denoised_layers(out, in, file_layers, denoised, nthreads, error))
         return false;
+    if (&out == &in && assemble_in_one_pass(out, roi, channels, inputs, filtered_lights,
+                                            denoised, filtered))
+        return true;
     for (size_t k = 0; k < filtered_lights.size(); ++k) {
         const std::string& light = filtered_lights[k];
         // Outside the ROI the "denoised" layer is the input. (Pixels only:

@@ -45,11 +45,6 @@ std::string layers_present(const ImageSpec& spec)
     return Strutil::join(layers, ", ");
 }
 
-namespace {
-
-/// The pixels of `buf` as one float array, when they are held that way:
-/// then the channels are copied directly, rows in parallel. get_pixels went
-/// through an iterator per pixel and channel (4 % of a 2K --denoise).
 float* float_pixels(const ImageBuf& buf)
 {
     const ImageSpec& spec = buf.spec();
@@ -58,6 +53,8 @@ float* float_pixels(const ImageBuf& buf)
         return nullptr;
     return static_cast<float*>(const_cast<void*>(buf.localpixels()));
 }
+
+namespace {
 
 /// Calls visit(file_value, packed_value) for every pixel of `roi` and each
 /// of `channels`; `packed` holds them interleaved over the ROI.

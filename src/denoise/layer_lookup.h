@@ -35,13 +35,20 @@ std::string layers_present(const OIIO::ImageSpec& spec);
 std::vector<float> read_channels(const OIIO::ImageBuf& buf, OIIO::ROI roi,
                                  const std::vector<int>& channels);
 
-/// Writes interleaved `data` into `channels` of `buf` over `roi`.
 /// read_channels of several sets of channels in one pass over the rows: a
 /// frame of many channels is streamed from memory once, not once a set.
 std::vector<std::vector<float>>
 read_channel_sets(const OIIO::ImageBuf& buf, OIIO::ROI roi,
                   const std::vector<std::vector<int>>& sets);
+
+/// Writes interleaved `data` into `channels` of `buf` over `roi`.
 void write_channels(OIIO::ImageBuf& buf, OIIO::ROI roi, const std::vector<int>& channels,
                     const float* data);
+
+/// The pixels of `buf` as one float array (pixel-interleaved, whole data
+/// window), when they are held that way; else null. Then channels are
+/// copied directly, rows in parallel: get_pixels went through an iterator
+/// per pixel and channel (4 % of a 2K --denoise).
+float* float_pixels(const OIIO::ImageBuf& buf);
 
 } // namespace gk
