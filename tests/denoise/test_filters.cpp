@@ -5,6 +5,7 @@
 #include <cstring>
 #include <functional>
 
+#include "common/pixel_region.h"
 #include "filter_test_support.h"
 
 using namespace gk;
@@ -502,6 +503,59 @@ TEST_CASE("a filter run for some pixels of a region gives the whole-frame run's 
         if (std::string(label) == "two discs" && name != "trilateral")
             for (int x = 32; x < 48; ++x)
                 CHECK(part[3 * (size_t(20) * width + x)] == 0.0f);
+    }
+}
+
+TEST_CASE("a plugin reads a job's region as far as the host's job struct reaches")
+{
+    // A v2 job grows by appending; a plugin must read only what the host's
+    // struct_size covers, and take the rest as "all of it".
+    const unsigned char bits[4] = {0xff, 0xff, 0xff, 0xff};
+    gkd_filter_job job{};
+    job.width            = 16;
+    job.height           = 2;
+    job.region_x_begin   = 3;
+    job.region_y_begin   = 1;
+    job.region_x_end     = 9;
+    job.region_y_end     = 2;
+    job.region_pixels    = bits;
+    const auto region_of = [&](size_t struct_size) {
+        job.struct_size = struct_size;
+        return gkf::job_region(&job);
+    };
+    SECTION("the whole job: box and pixels")
+    {
+        const gkf::PixelRegion r = region_of(sizeof(job));
+        CHECK((r.x_begin == 3 && r.y_begin == 1 && r.x_end == 9 && r.y_end == 2));
+        CHECK(r.used == bits);
+        CHECK(r.row_bytes == 2);
+    }
+    SECTION("a host from before region_pixels: the box, every pixel of it")
+    {
+        const gkf::PixelRegion r = region_of(offsetof(gkd_filter_job, region_pixels));
+        CHECK((r.x_begin == 3 && r.x_end == 9));
+        CHECK(r.used == nullptr);
+        CHECK(r.any_used(0, 4, 1));
+        CHECK_FALSE(r.any_used(0, 3, 1)); // left of the box
+        CHECK_FALSE(r.any_used(3, 9, 0)); // above it
+    }
+    SECTION("a host from before the region: the whole image")
+    {
+        const gkf::PixelRegion r = region_of(offsetof(gkd_filter_job, region_x_begin));
+        CHECK((r.x_begin == 0 && r.y_begin == 0 && r.x_end == 16 && r.y_end == 2));
+        CHECK(r.used == nullptr);
+    }
+    SECTION("the bits decide within the box")
+    {
+        const unsigned char one_pixel[4] = {0, 0x02, 0, 0}; // x = 9, y = 0
+        job.region_y_begin               = 0;
+        job.region_x_end                 = 16;
+        job.region_pixels                = one_pixel;
+        const gkf::PixelRegion r         = region_of(sizeof(job));
+        CHECK(r.any_used(8, 10, 0));
+        CHECK_FALSE(r.any_used(10, 16, 0));
+        CHECK_FALSE(r.any_used(3, 9, 0));
+        CHECK_FALSE(r.any_used(0, 16, 1));
     }
 }
 
