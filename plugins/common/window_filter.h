@@ -208,13 +208,26 @@ private:
     std::vector<float> log2_weights_;
 };
 
+/// Indices a task so that each of `nthreads` threads (0 = all of OIIO's
+/// pool) gets about four. OIIO's own choice (chunk 0) makes tasks of at
+/// least 1024 indices, which ran the row loops of a 400² image on one thread.
+/// (The host's src/common/parallel_chunks.h makes the same choice; a plugin
+/// links none of the host's code.)
+inline int balanced_chunk(int count, int nthreads)
+{
+    // The pool's workers and the calling thread.
+    const int threads = nthreads > 0 ? nthreads : OIIO::default_thread_pool()->size() + 1;
+    const int tasks   = 4 * threads;
+    return std::max(1, (count + tasks - 1) / tasks);
+}
+
 /// Runs `fn(i)` for every i in [0, count) on `nthreads` threads (0 = all),
-/// in chunks of `chunk` indices (0 = OIIO's choice).
+/// in chunks of `chunk` indices (0 = balanced_chunk's).
 template <class Fn>
 void for_each_index(int count, int nthreads, const Fn& fn, int chunk = 0)
 {
     OIIO::parallel_for_chunked(
-        0, count, chunk,
+        0, count, chunk > 0 ? chunk : balanced_chunk(count, nthreads),
         [&](int64_t i0, int64_t i1) {
             for (int64_t i = i0; i < i1; ++i)
                 fn(int(i));

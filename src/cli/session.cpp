@@ -14,6 +14,7 @@
 #include "common/atomic_output.h"
 #include "common/frames.h"
 #include "common/image_check.h"
+#include "common/parallel_chunks.h"
 #include "common/peak_memory.h"
 #include "common/spelling.h"
 
@@ -113,7 +114,7 @@ bool read_with_spare_channels(ImageBuf& buf, const std::string& filename,
         return false;
     }
     const size_t n = size_t(spec.image_pixels()), stride = size_t(spec.nchannels);
-    parallel_for(size_t(0), n, [&](size_t i) {
+    parallel_each(0, int64_t(n), [&](int64_t i) {
         std::fill_n(pixels + i * stride + file_channels, spare.size(), 0.0f);
     });
     buf.swap(grown);

@@ -6,11 +6,11 @@
 
 #include <sys/mman.h>
 
-#include <OpenImageIO/parallel.h>
-
 #if defined(__GLIBC__)
 #include <malloc.h>
 #endif
+
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -33,7 +33,7 @@ void fault_in_heap(size_t bytes)
     auto* block = static_cast<volatile char*>(std::malloc(bytes));
     if (!block) return;
     constexpr int64_t kPage = 4096;
-    OIIO::parallel_for_chunked(int64_t(0), int64_t(bytes), 0, [&](int64_t b, int64_t e) {
+    parallel_chunks(0, int64_t(bytes), [&](int64_t b, int64_t e) {
         for (int64_t i = b / kPage * kPage; i < e; i += kPage)
             block[i] = 0;
     });

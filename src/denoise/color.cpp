@@ -5,10 +5,10 @@
 #include <mutex>
 
 #include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
+#include "common/parallel_chunks.h"
 #include "common/spelling.h"
 
 namespace gk {
@@ -71,7 +71,7 @@ bool for_each_band(long height, std::string& error, BandFn&& fn)
         if (!failed) error = format("OpenColorIO: {}", what);
         failed = true;
     };
-    OIIO::parallel_for_chunked(0, height, 0, [&](int64_t y0, int64_t y1) {
+    parallel_chunks(0, height, [&](int64_t y0, int64_t y1) {
         try {
             fn(long(y0), long(y1));
         } catch (const std::exception& e) {
@@ -87,14 +87,14 @@ bool for_each_band(long height, std::string& error, BandFn&& fn)
 
 void xyz_to_lab(float* xyz, size_t npixels)
 {
-    OIIO::parallel_for_chunked(0, int64_t(npixels), 0, [xyz](int64_t i0, int64_t i1) {
+    parallel_chunks(0, int64_t(npixels), [xyz](int64_t i0, int64_t i1) {
         xyz_to_lab_serial(xyz + 3 * i0, size_t(i1 - i0));
     });
 }
 
 void lab_to_xyz(float* lab, size_t npixels)
 {
-    OIIO::parallel_for_chunked(0, int64_t(npixels), 0, [lab](int64_t i0, int64_t i1) {
+    parallel_chunks(0, int64_t(npixels), [lab](int64_t i0, int64_t i1) {
         lab_to_xyz_serial(lab + 3 * i0, size_t(i1 - i0));
     });
 }

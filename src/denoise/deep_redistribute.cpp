@@ -4,8 +4,8 @@
 
 #include <OpenImageIO/deepdata.h>
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/parallel.h>
 
+#include "common/parallel_chunks.h"
 #include "denoise/layer_lookup.h"
 
 namespace gk {
@@ -68,14 +68,14 @@ bool redistribute_to_deep(ImageBuf& deep, const ImageBuf& flattened,
     DeepData& dd                    = *deep.deepdata();
     const size_t k                  = maps.size();
     // Each pixel's samples are its own, so pixels can be done in parallel.
-    parallel_for(
-        int64_t(0), int64_t(roi.npixels()),
+    parallel_each(
+        0, int64_t(roi.npixels()),
         [&](int64_t pixel) {
             for (size_t c = 0; c < k; ++c)
                 redistribute_pixel(dd, pixel, maps[c], before[size_t(pixel) * k + c],
                                    after[size_t(pixel) * k + c]);
         },
-        paropt(nthreads));
+        nthreads);
     return true;
 }
 

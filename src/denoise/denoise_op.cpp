@@ -8,12 +8,12 @@
 #include <set>
 
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/timer.h>
 
 #include "common/aov_layers.h"
 #include "common/memory_reuse.h"
+#include "common/parallel_chunks.h"
 #include "common/progress.h"
 #include "denoise/deep_redistribute.h"
 #include "denoise/input_checks.h"
@@ -534,7 +534,7 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
 void blend(std::vector<float>& chosen, const std::vector<float>& bilateral,
            const std::vector<float>& mask)
 {
-    parallel_for(size_t(0), mask.size(), [&](size_t i) {
+    parallel_each(0, int64_t(mask.size()), [&](int64_t i) {
         for (int c = 0; c < 3; ++c) {
             float& out = chosen[3 * i + c];
             out        = mask[i] * out + (1.0f - mask[i]) * bilateral[3 * i + c];
@@ -838,24 +838,23 @@ bool assemble_in_one_pass(ImageBuf& frame, const ROI& roi, const LayerChannels& 
     }
     const size_t nc = size_t(frame.nchannels()), npixels = size_t(roi.npixels());
     const int* colour = channels.color.data();
-    OIIO::parallel_for_chunked(
-        int64_t(0), int64_t(npixels), 0, [&](int64_t p0, int64_t p1) {
-            for (size_t p = size_t(p0); p < size_t(p1); ++p) {
-                float* pixel = pixels + p * nc;
-                for (const Light& l : parts)
-                    for (int c = 0; c < 3; ++c)
-                        pixel[l.denoised[c]] = l.after[3 * p + c];
-                float beauty[3] = {pixel[colour[0]], pixel[colour[1]], pixel[colour[2]]};
-                for (const Light& l : parts)
-                    for (int c = 0; c < 3; ++c) {
-                        const float linear =
-                            l.kept ? l.kept[3 * p + c] : pixel[l.channels[c]];
-                        beauty[c] += l.after[3 * p + c] - linear;
-                    }
+    parallel_chunks(0, int64_t(npixels), [&](int64_t p0, int64_t p1) {
+        for (size_t p = size_t(p0); p < size_t(p1); ++p) {
+            float* pixel = pixels + p * nc;
+            for (const Light& l : parts)
                 for (int c = 0; c < 3; ++c)
-                    pixel[colour[c]] = beauty[c];
-            }
-        });
+                    pixel[l.denoised[c]] = l.after[3 * p + c];
+            float beauty[3] = {pixel[colour[0]], pixel[colour[1]], pixel[colour[2]]};
+            for (const Light& l : parts)
+                for (int c = 0; c < 3; ++c) {
+                    const float linear =
+                        l.kept ? l.kept[3 * p + c] : pixel[l.channels[c]];
+                    beauty[c] += l.after[3 * p + c] - linear;
+                }
+            for (int c = 0; c < 3; ++c)
+                pixel[colour[c]] = beauty[c];
+        }
+    });
     return true;
 }
 

@@ -4,8 +4,8 @@
 #include <numeric>
 
 #include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/parallel.h>
 
+#include "common/parallel_chunks.h"
 #include "denoise/layer_lookup.h"
 
 namespace gk {
@@ -18,7 +18,7 @@ namespace {
 std::vector<float> box_mean(const std::vector<float>& v, int w, int h, int r)
 {
     std::vector<float> rows(v.size()), out(v.size());
-    parallel_for(int64_t(0), int64_t(h), [&](int64_t y) {
+    parallel_each(0, h, [&](int64_t y) {
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) {
                 double sum = 0;
@@ -28,7 +28,7 @@ std::vector<float> box_mean(const std::vector<float>& v, int w, int h, int r)
                 rows[3 * (size_t(y) * w + x) + c] = float(sum / n);
             }
     });
-    parallel_for(int64_t(0), int64_t(h), [&](int64_t y) {
+    parallel_each(0, h, [&](int64_t y) {
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) {
                 double sum = 0;

@@ -5,8 +5,9 @@
 #include <cstdint>
 #include <vector>
 
-#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
+
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -44,7 +45,7 @@ auto reduce_pixels(size_t n, const Partial& partial, const Combine& combine)
     constexpr size_t kBlock = 1 << 16;
     using Result            = decltype(partial(size_t(0), size_t(0)));
     std::vector<Result> blocks((n + kBlock - 1) / kBlock);
-    OIIO::parallel_for(int64_t(0), int64_t(blocks.size()), [&](int64_t b) {
+    parallel_each(0, int64_t(blocks.size()), [&](int64_t b) {
         blocks[b] = partial(size_t(b) * kBlock, std::min(n, size_t(b + 1) * kBlock));
     });
     Result total{};

@@ -1,11 +1,11 @@
 #include "denoise/layer_lookup.h"
 
-#include "common/memory_reuse.h"
-
 #include <algorithm>
 
-#include <OpenImageIO/parallel.h>
 #include <OpenImageIO/strutil.h>
+
+#include "common/memory_reuse.h"
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -65,7 +65,7 @@ void for_each_channel_value(const ImageBuf& buf, float* pixels, const ROI& roi,
 {
     const ImageSpec& spec = buf.spec();
     const size_t nc = size_t(spec.nchannels), n = channels.size();
-    parallel_for(roi.ybegin, roi.yend, [&](int64_t y) {
+    parallel_each(roi.ybegin, roi.yend, [&](int64_t y) {
         float* row =
             pixels +
             (size_t(y - spec.y) * size_t(spec.width) + size_t(roi.xbegin - spec.x)) * nc;
@@ -112,7 +112,7 @@ read_channel_sets(const ImageBuf& buf, ROI roi, const std::vector<std::vector<in
     }
     const ImageSpec& spec = buf.spec();
     const size_t nc = size_t(spec.nchannels), width = size_t(roi.width());
-    parallel_for(roi.ybegin, roi.yend, [&](int64_t y) {
+    parallel_each(roi.ybegin, roi.yend, [&](int64_t y) {
         const float* row =
             pixels +
             (size_t(y - spec.y) * size_t(spec.width) + size_t(roi.xbegin - spec.x)) * nc;

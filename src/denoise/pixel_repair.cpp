@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include <OpenImageIO/parallel.h>
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -21,11 +21,10 @@ template <class Holds>
 bool holds_everywhere(size_t count, const Holds& holds)
 {
     std::atomic<bool> failed{false};
-    OIIO::parallel_for_chunked(
-        int64_t(0), int64_t(count), 0, [&](int64_t i0, int64_t i1) {
-            if (!failed.load(std::memory_order_relaxed) && !holds(size_t(i0), size_t(i1)))
-                failed.store(true, std::memory_order_relaxed);
-        });
+    parallel_chunks(0, int64_t(count), [&](int64_t i0, int64_t i1) {
+        if (!failed.load(std::memory_order_relaxed) && !holds(size_t(i0), size_t(i1)))
+            failed.store(true, std::memory_order_relaxed);
+    });
     return !failed.load();
 }
 

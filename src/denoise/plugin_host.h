@@ -9,11 +9,10 @@
 #include <string>
 #include <vector>
 
-#include <OpenImageIO/parallel.h>
-
 #include <gkdenoise/filter_plugin.h>
 
 #include "common/memory_reuse.h"
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -52,7 +51,7 @@ PixelBits used_pixel_bits(int width, int height, const Used& used)
 {
     const size_t row_bytes = (size_t(width) + 7) / 8;
     PixelBits bits(row_bytes * size_t(height), 0);
-    OIIO::parallel_for(0, height, [&](int64_t y) {
+    parallel_each(0, height, [&](int64_t y) {
         unsigned char* row = bits.data() + size_t(y) * row_bytes;
         for (int x = 0; x < width; ++x)
             if (used(x, int(y))) row[x / 8] |= (1u << (x % 8));

@@ -4,7 +4,7 @@
 #include <atomic>
 #include <cmath>
 
-#include <OpenImageIO/parallel.h>
+#include "common/parallel_chunks.h"
 
 namespace gk {
 
@@ -16,8 +16,8 @@ namespace {
 template <class RangeFn>
 void for_pixel_ranges(size_t n, const RangeFn& fn)
 {
-    OIIO::parallel_for_chunked(
-        0, int64_t(n), 0, [&](int64_t p0, int64_t p1) { fn(size_t(p0), size_t(p1)); });
+    parallel_chunks(0, int64_t(n),
+                    [&](int64_t p0, int64_t p1) { fn(size_t(p0), size_t(p1)); });
 }
 
 template <class PixelFn>

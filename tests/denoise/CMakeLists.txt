@@ -28,9 +28,10 @@ gk_add_test_plugin(overcounted GKD_FILTER_API_VERSION out_of_tree_plugin.c
                    TEST_PLUGIN_OVERCOUNTED)
 
 add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
-                                    test_volume_filter.cpp $<TARGET_OBJECTS:gk_catch_main>)
+                                    test_volume_filter.cpp test_parallel_chunks.cpp
+                                    $<TARGET_OBJECTS:gk_catch_main>)
 target_link_libraries(test_denoise_filters PRIVATE gk_denoise_plugins Catch2::Catch2)
-# plugins/common/pixel_region.h: how a plugin reads a job's region.
+# plugins/common: how a plugin reads a job's region and splits its loops.
 target_include_directories(test_denoise_filters PRIVATE ${PROJECT_SOURCE_DIR}/plugins)
 target_compile_definitions(test_denoise_filters PRIVATE
     GK_TEST_BUILT_PLUGIN_DIR="${PROJECT_BINARY_DIR}/${GK_PLUGIN_SUBDIR}"

@@ -1,0 +1,16 @@
+#include "common/parallel_chunks.h"
+
+#include <algorithm>
+
+namespace gk {
+
+int64_t balanced_chunk(int64_t count, int nthreads)
+{
+    constexpr int64_t kTasksPerThread = 4; // slack for a thread that starts late
+    // The pool's workers and the calling thread.
+    const int threads = nthreads > 0 ? nthreads : OIIO::default_thread_pool()->size() + 1;
+    const int64_t tasks = kTasksPerThread * threads;
+    return std::max<int64_t>(1, (count + tasks - 1) / tasks);
+}
+
+} // namespace gk
