@@ -1,10 +1,14 @@
 #include "common/memory_reuse.h"
 
+#include <algorithm>
 #include <atomic>
 #include <climits>
+#include <cstdint>
 #include <cstdlib>
+#include <vector>
 
 #include <sys/mman.h>
+#include <unistd.h>
 
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -15,8 +19,49 @@
 namespace gk {
 
 namespace {
+
 std::atomic<bool> reusing{false};
+
+/// Asks for 2 MB pages on the stretches of [block, block + bytes) that have
+/// no page mapped yet. Memory the process never touched faults far slower on
+/// this kind of VM than its size suggests (872 MB in 0.67-0.79 s at 4K), and a
+/// huge page takes one fault where 4 KiB pages take 512. Stretches already
+/// partly mapped, as most of a 2K frame's are (heap the EXR reader freed), keep
+/// their pages: advised too, they doubled the 2K fault-in.
+void advise_huge_pages_where_unmapped(char* block, size_t bytes)
+{
+#if defined(MADV_HUGEPAGE)
+    constexpr uintptr_t kHuge = uintptr_t(2) << 20;
+    const uintptr_t begin     = (uintptr_t(block) + kHuge - 1) & ~(kHuge - 1);
+    const uintptr_t end       = (uintptr_t(block) + bytes) & ~(kHuge - 1);
+    if (end <= begin) return;
+    const size_t page = size_t(sysconf(_SC_PAGESIZE)), per_huge = kHuge / page;
+    std::vector<unsigned char, PageAllocator<unsigned char>> mapped((end - begin) / page);
+    if (mincore(reinterpret_cast<void*>(begin), end - begin, mapped.data()) != 0) return;
+    auto unmapped = [&](size_t h) {
+        const auto first = mapped.begin() + ptrdiff_t(h * per_huge);
+        return std::none_of(first, first + ptrdiff_t(per_huge),
+                            [](unsigned char m) { return m & 1; });
+    };
+    const size_t stretches = (end - begin) / kHuge;
+    for (size_t h = 0; h < stretches;) {
+        if (!unmapped(h)) {
+            ++h;
+            continue;
+        }
+        const size_t first = h;
+        while (h < stretches && unmapped(h))
+            ++h;
+        madvise(reinterpret_cast<void*>(begin + first * kHuge), (h - first) * kHuge,
+                MADV_HUGEPAGE);
+    }
+#else
+    (void)block;
+    (void)bytes;
+#endif
 }
+
+} // namespace
 
 void reuse_freed_memory()
 {
@@ -32,6 +77,7 @@ void fault_in_heap(size_t bytes)
     if (!reusing || bytes == 0) return;
     auto* block = static_cast<volatile char*>(std::malloc(bytes));
     if (!block) return;
+    advise_huge_pages_where_unmapped(const_cast<char*>(block), bytes);
     constexpr int64_t kPage = 4096;
     parallel_chunks(0, int64_t(bytes), [&](int64_t b, int64_t e) {
         for (int64_t i = b / kPage * kPage; i < e; i += kPage)
