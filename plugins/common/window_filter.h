@@ -208,9 +208,10 @@ private:
     std::vector<float> log2_weights_;
 };
 
-/// Indices a task so that each of `nthreads` threads (0 = all of OIIO's
-/// pool) gets about four. OIIO's own choice (chunk 0) makes tasks of at
-/// least 1024 indices, which ran the row loops of a 400² image on one thread.
+/// How many indices a task takes so that each of `nthreads` threads (0 = all
+/// of OIIO's pool) gets about four tasks. OIIO's own choice (chunk 0) makes
+/// tasks of at least 1024 indices, which ran the row loops of a 400² image on
+/// one thread.
 /// (The host's src/common/parallel_chunks.h makes the same choice; a plugin
 /// links none of the host's code.)
 inline int balanced_chunk(int count, int nthreads)

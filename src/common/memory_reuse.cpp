@@ -23,9 +23,9 @@ namespace {
 std::atomic<bool> reusing{false};
 
 /// Asks for 2 MB pages on the stretches of [block, block + bytes) that have
-/// no page mapped yet. Memory the process never touched faults far slower on
-/// this kind of VM than its size suggests (872 MB in 0.67-0.79 s at 4K), and a
-/// huge page takes one fault where 4 KiB pages take 512. Stretches already
+/// no page mapped yet. Memory the process never touched faulted in slowly on
+/// our 2-core VM (872 MB in 0.67-0.79 s at 4K), and a huge page takes one
+/// fault where 4 KiB pages take 512. Stretches already
 /// partly mapped, as most of a 2K frame's are (heap the EXR reader freed), keep
 /// their pages: advised too, they doubled the 2K fault-in.
 void advise_huge_pages_where_unmapped(char* block, size_t bytes)

@@ -24,7 +24,8 @@ void reuse_freed_memory();
 /// layers read out of the frame, 200 MB, took 0.145 s of a 0.23 s stage.
 /// Only once reuse_freed_memory() is in effect (otherwise a no-op: the block
 /// would be unmapped when freed). It maps no more than those allocations
-/// would, so the peak is unchanged.
+/// would, so the peak is unchanged. The 2 MB stretches of it that had no page
+/// mapped get huge pages (at 4K the step ran 20 % faster; docs/benchmarks.md).
 void fault_in_heap(size_t bytes);
 
 /// Pages mapped for one block and unmapped when it is freed, never the heap:
