@@ -209,17 +209,19 @@ private:
 };
 
 /// How many indices a task takes so that each of `nthreads` threads (0 = all
-/// of OIIO's pool) gets about four tasks. OIIO's own choice (chunk 0) makes
-/// tasks of at least 1024 indices, which ran the row loops of a 400² image on
-/// one thread.
+/// of OIIO's pool) gets about four tasks; all of them from a pool worker,
+/// where OIIO runs the loop on that thread alone. OIIO's own choice, with the
+/// paropt(nthreads) passed below, makes tasks of at least 1024 indices, which
+/// ran the row loops of a 400² image on one thread.
 /// (The host's src/common/parallel_chunks.h makes the same choice; a plugin
 /// links none of the host's code.)
 inline int balanced_chunk(int count, int nthreads)
 {
+    if (OIIO::default_thread_pool()->is_worker()) return std::max(1, count);
     // The pool's workers and the calling thread.
     const int threads = nthreads > 0 ? nthreads : OIIO::default_thread_pool()->size() + 1;
-    const int tasks   = 4 * threads;
-    return std::max(1, (count + tasks - 1) / tasks);
+    const int64_t tasks = 4 * int64_t(threads);
+    return int(std::max<int64_t>(1, (int64_t(count) + tasks - 1) / tasks));
 }
 
 /// Runs `fn(i)` for every i in [0, count) on `nthreads` threads (0 = all),

@@ -5,6 +5,7 @@
 #include <climits>
 #include <cstdint>
 #include <cstdlib>
+#include <new>
 #include <vector>
 
 #include <sys/mman.h>
@@ -22,35 +23,44 @@ namespace {
 
 std::atomic<bool> reusing{false};
 
-/// Asks for 2 MB pages on the stretches of [block, block + bytes) that have
-/// no page mapped yet. Memory the process never touched faulted in slowly on
-/// our 2-core VM (872 MB in 0.67-0.79 s at 4K), and a huge page takes one
-/// fault where 4 KiB pages take 512. Stretches already
-/// partly mapped, as most of a 2K frame's are (heap the EXR reader freed), keep
-/// their pages: advised too, they doubled the 2K fault-in.
+/// Asks for huge pages on the 2 MB stretches of [block, block + bytes) that
+/// have no page resident yet (x86-64's huge page; elsewhere a no-op). Memory
+/// the process never touched faulted in slowly on our 2-core VM (872 MB in
+/// 0.67-0.79 s at 4K), and a huge page takes one fault where 4 KiB pages take
+/// 512. Stretches with pages already, as most of a 2K frame's are (heap the
+/// EXR reader freed), keep them: advised too, they doubled the 2K fault-in.
+/// Where THP's defrag is "madvise", a fault here may stall on compaction; a
+/// hint that cannot be given (no memory for the map) is skipped.
 void advise_huge_pages_where_unmapped(char* block, size_t bytes)
 {
-#if defined(MADV_HUGEPAGE)
+#if defined(MADV_HUGEPAGE) && defined(__x86_64__)
     constexpr uintptr_t kHuge = uintptr_t(2) << 20;
     const uintptr_t begin     = (uintptr_t(block) + kHuge - 1) & ~(kHuge - 1);
     const uintptr_t end       = (uintptr_t(block) + bytes) & ~(kHuge - 1);
-    if (end <= begin) return;
-    const size_t page = size_t(sysconf(_SC_PAGESIZE)), per_huge = kHuge / page;
-    std::vector<unsigned char, PageAllocator<unsigned char>> mapped((end - begin) / page);
-    if (mincore(reinterpret_cast<void*>(begin), end - begin, mapped.data()) != 0) return;
-    auto unmapped = [&](size_t h) {
-        const auto first = mapped.begin() + ptrdiff_t(h * per_huge);
+    const long page           = sysconf(_SC_PAGESIZE);
+    if (end <= begin || page <= 0 || kHuge % uintptr_t(page) != 0) return;
+    const size_t per_huge = kHuge / size_t(page);
+    std::vector<unsigned char, PageAllocator<unsigned char>> resident;
+    try {
+        resident.resize((end - begin) / size_t(page));
+    } catch (const std::bad_alloc&) {
+        return;
+    }
+    if (mincore(reinterpret_cast<void*>(begin), end - begin, resident.data()) != 0)
+        return;
+    auto untouched = [&](size_t h) {
+        const auto first = resident.begin() + ptrdiff_t(h * per_huge);
         return std::none_of(first, first + ptrdiff_t(per_huge),
-                            [](unsigned char m) { return m & 1; });
+                            [](unsigned char r) { return r & 1; });
     };
     const size_t stretches = (end - begin) / kHuge;
     for (size_t h = 0; h < stretches;) {
-        if (!unmapped(h)) {
+        if (!untouched(h)) {
             ++h;
             continue;
         }
         const size_t first = h;
-        while (h < stretches && unmapped(h))
+        while (h < stretches && untouched(h))
             ++h;
         madvise(reinterpret_cast<void*>(begin + first * kHuge), (h - first) * kHuge,
                 MADV_HUGEPAGE);
@@ -80,7 +90,8 @@ void fault_in_heap(size_t bytes)
     advise_huge_pages_where_unmapped(const_cast<char*>(block), bytes);
     constexpr int64_t kPage = 4096;
     parallel_chunks(0, int64_t(bytes), [&](int64_t b, int64_t e) {
-        for (int64_t i = b / kPage * kPage; i < e; i += kPage)
+        // Each page once: its first byte belongs to one chunk.
+        for (int64_t i = (b + kPage - 1) / kPage * kPage; i < e; i += kPage)
             block[i] = 0;
     });
     std::free(const_cast<char*>(block));

@@ -7,6 +7,7 @@ namespace gk {
 int64_t balanced_chunk(int64_t count, int nthreads)
 {
     constexpr int64_t kTasksPerThread = 4; // slack for a thread that starts late
+    if (OIIO::default_thread_pool()->is_worker()) return std::max<int64_t>(1, count);
     // The pool's workers and the calling thread.
     const int threads = nthreads > 0 ? nthreads : OIIO::default_thread_pool()->size() + 1;
     const int64_t tasks = kTasksPerThread * threads;

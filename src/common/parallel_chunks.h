@@ -8,15 +8,18 @@
 
 namespace gk {
 
-/// A chunk size that gives about four tasks a thread (`nthreads` 0: the
-/// pool's size, which --threads sets). OIIO's own choice, chunk 0 or
-/// OIIO::parallel_for, makes tasks of at least 1024 items: a loop over the
-/// 400 rows of a 400² frame ran on one thread, and one over the 1080 rows of
-/// an HD frame as a task of 1024 rows and one of 56.
+/// A chunk size that gives about four tasks to each of `nthreads` threads
+/// (0: the pool's workers and the caller, as --threads sets them), or the
+/// whole count when called from a pool worker, where OIIO runs it on that
+/// thread alone. OIIO's own choice comes from paropt's minimum of 1024 items
+/// a task, which OIIO::parallel_for and a paropt made from a thread count
+/// apply: a loop over the 400 rows of a 400² frame ran as one task, one over
+/// an HD frame's 1080 rows as a task of 1024 and one of 56.
 int64_t balanced_chunk(int64_t count, int nthreads = 0);
 
-/// Runs `fn(begin, end)` over chunks of [first, last) on `nthreads` threads
-/// (0 = the pool's).
+/// Runs `fn(begin, end)` over chunks of [first, last) on OIIO's pool.
+/// `nthreads` (0 = the pool's size) sizes the split; the pool's size, which
+/// --threads sets, bounds the threads.
 template <class RangeFn>
 void parallel_chunks(int64_t first, int64_t last, const RangeFn& fn, int nthreads = 0)
 {

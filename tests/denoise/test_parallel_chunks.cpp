@@ -21,7 +21,7 @@ int64_t tasks_of(int64_t count, int64_t chunk)
 
 TEST_CASE("Loops are split so that every thread gets work at any count", "[parallel]")
 {
-    // OIIO's own choice gave a 400-row loop one task; these must give each
+    // OIIO::parallel_for gave a 400-row loop one task; these must give each
     // thread at least one task whenever there are as many items, and no more
     // than a few tasks a thread, in the host and in the plugins alike.
     for (int threads : {1, 2, 3, 8, 16})
@@ -46,5 +46,5 @@ TEST_CASE("parallel_chunks runs a 400-row loop as tasks for every thread", "[par
     });
     OIIO::attribute("threads", saved);
     CHECK(rows == 400);
-    CHECK(tasks == 8); // four a thread; OIIO's chunk 0 made one
+    CHECK(tasks == 8); // four a thread; OIIO::parallel_for made one
 }
