@@ -25,10 +25,9 @@ struct PathSettings {
     int max_depth           = 1000; // maximum number of scattering events
     bool background_visible = true;
     int rr_start_depth      = 3; // Russian roulette from this many scatterings
-    /// False: lights that are not deltas (the environment) are found by
-    /// phase sampling alone, with no emitter samples. Noisier, and it drops
-    /// them at a vertex where max_depth stops the path; the reference that
-    /// tests the MIS pair.
+    /// False: every light that is not a delta, an environment map too, is
+    /// found by phase sampling alone, with no emitter samples. Noisier for a
+    /// map; the reference that tests the MIS pair.
     bool environment_nee = true;
 };
 
@@ -64,13 +63,14 @@ public:
             beta *= medium_.albedo();
             Vec3 p  = ray.at(t_collision);
             Vec3 wo = -ray.direction;
-            // At the depth limit no phase sample follows, so the environment
-            // sample must carry the whole estimate rather than its MIS share.
+            // At the depth limit no phase sample follows, so the lights it
+            // would find are sampled here, and an emitter sample carries the
+            // whole estimate rather than its MIS share.
             bool phase_sample_follows = depth < settings_.max_depth;
             contribution(depth, result) +=
                 beta * sample_emitters(p, wo, phase_sample_follows, sampler, rng);
             if (should_terminate(depth, beta, rng)) return result;
-            PhaseSample ps = medium_.phase().sample(wo, rng.uniform(), rng.uniform());
+            const PhaseSample ps = sample_phase(wo, rng);
             // HG is sampled exactly, so f/pdf = 1 and beta is unchanged.
             last_phase_pdf = ps.pdf;
             ray            = Ray{p, ps.wi};
@@ -118,6 +118,21 @@ private:
         return ratio_tracking_transmittance(walk, t0, t1, rng);
     }
 
+    /// A phase sample, its two uniforms drawn in a defined order.
+    PhaseSample sample_phase(const Vec3& wo, Rng& rng) const
+    {
+        const float u1 = rng.uniform(), u2 = rng.uniform();
+        return medium_.phase().sample(wo, u1, u2);
+    }
+
+    /// Whether a scattering event takes an emitter sample of `light`: a
+    /// delta always, any other light unless phase samples find it alone.
+    bool emitter_sampled(const Light& light) const
+    {
+        return light.is_delta() ||
+               (settings_.environment_nee && !light.found_by_phase_sampling());
+    }
+
     // --- escape: lights at infinity, MIS-weighted against emitter sampling -
     void add_escaped(const Vec3& w, int depth, const RGB& beta, float phase_pdf,
                      CameraSampleResult& r) const
@@ -128,7 +143,7 @@ private:
                 if (settings_.background_visible) r.direct += le;
                 continue;
             }
-            const float weight = settings_.environment_nee
+            const float weight = emitter_sampled(*light)
                                      ? power_heuristic(phase_pdf, light->pdf_incident(w))
                                      : 1.0f;
             contribution(depth, r) += beta * le * weight;
@@ -136,29 +151,50 @@ private:
     }
 
     // --- emitter sampling (next-event estimation) --------------------------
-    /// One sample of every light. A light that is not a delta is MIS-weighted
-    /// against the phase sample that follows, if one does.
+    /// One sample of every emitter-sampled light; a light that is not a
+    /// delta is MIS-weighted against the phase sample that follows, if one
+    /// does. Where none follows, the lights that only phase samples find get
+    /// one here instead.
     RGB sample_emitters(const Vec3& p, const Vec3& wo, bool phase_sample_follows,
                         Sampler& sampler, Rng& rng) const
     {
-        const HGPhaseFunction& phase = medium_.phase();
         RGB radiance(0);
         for (const auto& light : lights_) {
-            const bool delta = light->is_delta();
-            if (!delta && !settings_.environment_nee) continue;
-            float u1 = 0, u2 = 0;
-            if (!delta) u1 = rng.uniform(), u2 = rng.uniform();
-            const LightSample s = light->sample_incident(p, u1, u2);
-            if (s.pdf <= 0) continue;
-            const float f = phase.eval(wo, s.wi);
-            if (f <= 0) continue;
-            const float weight = !delta && phase_sample_follows
-                                     ? power_heuristic(s.pdf, phase.pdf(wo, s.wi))
-                                     : 1.0f;
-            radiance +=
-                s.radiance * (f * weight / s.pdf * transmittance(p, s.wi, sampler, rng));
+            if (emitter_sampled(*light))
+                radiance +=
+                    emitter_sample(*light, p, wo, phase_sample_follows, sampler, rng);
+            else if (!phase_sample_follows)
+                radiance += phase_sample_of(*light, p, wo, sampler, rng);
         }
         return radiance;
+    }
+
+    /// One sample of `light` with its shadow ray, through the phase function.
+    RGB emitter_sample(const Light& light, const Vec3& p, const Vec3& wo,
+                       bool phase_sample_follows, Sampler& sampler, Rng& rng) const
+    {
+        const HGPhaseFunction& phase = medium_.phase();
+        const bool delta             = light.is_delta();
+        float u1 = 0, u2 = 0;
+        if (!delta) u1 = rng.uniform(), u2 = rng.uniform();
+        const LightSample s = light.sample_incident(p, u1, u2);
+        if (s.pdf <= 0) return RGB(0);
+        const float f = phase.eval(wo, s.wi);
+        if (f <= 0) return RGB(0);
+        const float weight = !delta && phase_sample_follows
+                                 ? power_heuristic(s.pdf, phase.pdf(wo, s.wi))
+                                 : 1.0f;
+        return s.radiance * (f * weight / s.pdf * transmittance(p, s.wi, sampler, rng));
+    }
+
+    /// What the phase sample that does not follow would have found of
+    /// `light` on leaving the scene: HG is sampled exactly (f / pdf = 1), and
+    /// the escape is estimated by ratio tracking.
+    RGB phase_sample_of(const Light& light, const Vec3& p, const Vec3& wo,
+                        Sampler& sampler, Rng& rng) const
+    {
+        const PhaseSample ps = sample_phase(wo, rng);
+        return light.escaped_radiance(ps.wi) * transmittance(p, ps.wi, sampler, rng);
     }
 
     // --- termination: depth limit and Russian roulette ---------------------

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <map>
 
@@ -42,13 +43,13 @@ constexpr int kInterrupted = 130; // the shell's status for SIGINT
 const char* kIntro =
     "gkrender " GK_VERSION_STRING
     " -- unbiased volumetric path tracer for OpenVDB media\n\n"
-    "Renders one participating medium (delta tracking against a "
-    "DDA-walked\nmajorant grid, ratio-tracked shadow rays, next-event "
-    "estimation to every\nlight, MIS with phase sampling for the "
-    "environment) and writes one\nmulti-layer EXR with the AOVs the "
-    "denoiser reads (listed at the end of\nthis text; see docs/aovs.md). "
-    "Scenes may be shots: keyed cameras, media\nand lights, and VDB "
-    "sequences (docs/scene-format.md, \"Animation\").\n\n"
+    "Renders one participating medium (delta tracking against a DDA-walked\n"
+    "majorant grid, ratio-tracked shadow rays, next-event estimation to the\n"
+    "sun and to environment maps, MIS with phase sampling for the maps; a\n"
+    "constant sky is found by phase sampling alone) and writes one\n"
+    "multi-layer EXR with the AOVs the denoiser reads (listed at the end of\n"
+    "this text; see docs/aovs.md). Scenes may be shots: keyed cameras, media\n"
+    "and lights, and VDB sequences (docs/scene-format.md, \"Animation\").\n\n"
     "Samples are traced in passes over the whole image. Ctrl-C stops after\n"
     "the pass in progress and writes what was rendered, with its true spp in\n"
     "gkrender:spp (exit 130); a second Ctrl-C quits at once, writing nothing.";
@@ -223,8 +224,11 @@ void print_help(Options& o)
         std::printf("\n%s\n", section);
         for (const Flag& flag : flags) {
             // wordwrap counts `kIndent` columns as already used on the first line.
-            std::printf("  %-*s%s\n", kIndent - 2, flag.spelling,
-                        Strutil::wordwrap(flag.help, 80, kIndent).c_str());
+            const std::string help = Strutil::wordwrap(flag.help, 80, kIndent);
+            if (std::strlen(flag.spelling) < size_t(kIndent - 2))
+                std::printf("  %-*s%s\n", kIndent - 2, flag.spelling, help.c_str());
+            else // too wide for its column: the text starts on the next line
+                std::printf("  %s\n%*s%s\n", flag.spelling, kIndent, "", help.c_str());
         }
     }
     std::printf("  %-*s%s\n\n%s\n", kIndent - 2, "--help", "this text", kExamples);

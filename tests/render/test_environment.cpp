@@ -267,7 +267,14 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
 
 TEST_CASE("a constant map renders like the constant environment")
 {
-    SceneDesc constant  = homogeneous_box_scene(1.5f, RGB(0.9f), 0.5f);
+    // Two estimators of one image: phase samples alone find the constant,
+    // emitter samples MIS-weighted against them find the map. At max_depth 1
+    // no phase sample follows the scattering: there the map's emitter sample
+    // carries its whole estimate, and the constant gets a phase sample.
+    const int max_depth = GENERATE(1000, 1);
+    INFO("max_depth " << max_depth);
+    SceneDesc constant        = homogeneous_box_scene(1.5f, RGB(0.9f), 0.5f);
+    constant.render.max_depth = max_depth;
     const auto sun      = std::make_shared<DirectionalLight>(Vec3(0, -1, 0), RGB(2));
     const RGB sky       = RGB(0.3f, 0.4f, 0.5f);
     constant.lights     = {sun, std::make_shared<EnvironmentLight>(sky)};

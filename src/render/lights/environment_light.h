@@ -1,6 +1,7 @@
 // Light from every direction at infinity: a constant radiance, or a lat-long
-// map times a scale. A constant is sampled uniformly over the sphere (its
-// exact importance), a map by its own importance (environment_map.h).
+// map times a scale. A map is sampled by its own importance
+// (environment_map.h) and MIS-weighted against the phase samples; a constant
+// is found by the phase samples alone (Light::found_by_phase_sampling).
 #pragma once
 
 #include "light.h"
@@ -18,6 +19,7 @@ public:
     bool has_map() const { return map_ != nullptr; }
 
     bool is_delta() const override { return false; }
+    bool found_by_phase_sampling() const override { return !map_; }
     LightSample sample_incident(const Vec3& p, float u1, float u2) const override;
     float pdf_incident(const Vec3& wi) const override;
     RGB escaped_radiance(const Vec3& w) const override;

@@ -31,6 +31,14 @@ public:
     /// phase sample can hit it, so its samples carry no MIS weight.
     virtual bool is_delta() const = 0;
 
+    /// A light whose radiance is the same from every direction is found by
+    /// the path's phase samples alone, as they leave the scene: the phase
+    /// function is then the exact importance of the light times the phase
+    /// function, and an emitter sample would only add a shadow ray and the
+    /// noise of a second strategy (measured on the built-in cloud: 1.7x the
+    /// efficiency of emitter + phase sampling with MIS; docs/benchmarks.md).
+    virtual bool found_by_phase_sampling() const { return false; }
+
     /// Light arriving at `p`, chosen with the uniforms (u1, u2); a delta
     /// light ignores them.
     virtual LightSample sample_incident(const Vec3& p, float u1, float u2) const = 0;
