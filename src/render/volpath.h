@@ -68,7 +68,7 @@ public:
             // whole estimate rather than its MIS share.
             bool phase_sample_follows = depth < settings_.max_depth;
             contribution(depth, result) +=
-                beta * sample_emitters(p, wo, phase_sample_follows, sampler, rng);
+                beta * sample_emitters(p, wo, depth, phase_sample_follows, sampler, rng);
             if (should_terminate(depth, beta, rng)) return result;
             const PhaseSample ps = sample_phase(wo, rng);
             // HG is sampled exactly, so f/pdf = 1 and beta is unchanged.
@@ -125,12 +125,16 @@ private:
         return medium_.phase().sample(wo, u1, u2);
     }
 
-    /// Whether a scattering event takes an emitter sample of `light`: a
-    /// delta always, any other light unless phase samples find it alone.
-    bool emitter_sampled(const Light& light) const
+    /// Whether scattering event number `depth` takes an emitter sample of
+    /// `light`: a delta always, any other light unless phase samples find it
+    /// alone, and that one too at the first event. There it makes the
+    /// direct layer, which the paper's filters leave as it is: found by
+    /// escapes alone, that layer is noisier (docs/benchmarks.md, Renderer).
+    bool emitter_sampled(const Light& light, int depth) const
     {
-        return light.is_delta() ||
-               (settings_.environment_nee && !light.found_by_phase_sampling());
+        if (light.is_delta()) return true;
+        return settings_.environment_nee &&
+               (!light.found_by_phase_sampling() || depth == 1);
     }
 
     // --- escape: lights at infinity, MIS-weighted against emitter sampling -
@@ -143,7 +147,7 @@ private:
                 if (settings_.background_visible) r.direct += le;
                 continue;
             }
-            const float weight = emitter_sampled(*light)
+            const float weight = emitter_sampled(*light, depth)
                                      ? power_heuristic(phase_pdf, light->pdf_incident(w))
                                      : 1.0f;
             contribution(depth, r) += beta * le * weight;
@@ -155,12 +159,12 @@ private:
     /// delta is MIS-weighted against the phase sample that follows, if one
     /// does. Where none follows, the lights that only phase samples find get
     /// one here instead.
-    RGB sample_emitters(const Vec3& p, const Vec3& wo, bool phase_sample_follows,
-                        Sampler& sampler, Rng& rng) const
+    RGB sample_emitters(const Vec3& p, const Vec3& wo, int depth,
+                        bool phase_sample_follows, Sampler& sampler, Rng& rng) const
     {
         RGB radiance(0);
         for (const auto& light : lights_) {
-            if (emitter_sampled(*light))
+            if (emitter_sampled(*light, depth))
                 radiance +=
                     emitter_sample(*light, p, wo, phase_sample_follows, sampler, rng);
             else if (!phase_sample_follows)

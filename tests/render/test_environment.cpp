@@ -267,11 +267,12 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
 
 TEST_CASE("a constant map renders like the constant environment")
 {
-    // Two estimators of one image: phase samples alone find the constant,
-    // emitter samples MIS-weighted against them find the map. At max_depth 1
-    // no phase sample follows the scattering: there the map's emitter sample
-    // carries its whole estimate, and the constant gets a phase sample.
-    const int max_depth = GENERATE(1000, 1);
+    // Two estimators of one image: after the first scattering event, phase
+    // samples alone find the constant, emitter samples MIS-weighted against
+    // them find the map. At max_depth 2 no phase sample follows the second
+    // event: there the map's emitter sample carries its whole estimate, and
+    // the constant gets a phase sample.
+    const int max_depth = GENERATE(1000, 2);
     INFO("max_depth " << max_depth);
     SceneDesc constant        = homogeneous_box_scene(1.5f, RGB(0.9f), 0.5f);
     constant.render.max_depth = max_depth;

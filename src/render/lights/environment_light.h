@@ -1,7 +1,8 @@
 // Light from every direction at infinity: a constant radiance, or a lat-long
 // map times a scale. A map is sampled by its own importance
 // (environment_map.h) and MIS-weighted against the phase samples; a constant
-// is found by the phase samples alone (Light::found_by_phase_sampling).
+// is found by the phase samples alone after the first scattering event
+// (Light::found_by_phase_sampling).
 #pragma once
 
 #include "light.h"
