@@ -39,9 +39,12 @@ def read_rgb(path):
 def render(gkrender, args, seed, out):
     command = [gkrender, "--scene", args.scene, "--res", args.res, "--spp", str(args.spp),
                "--seed", str(seed), "--threads", str(args.threads), "--no-guides", "-o", out]
-    result = subprocess.run(command, capture_output=True, text=True)
+    try:
+        result = subprocess.run(command, capture_output=True, text=True)
+    except OSError as error:
+        raise SystemExit(f"cannot run {gkrender}: {error}")
     if result.returncode != 0:
-        raise SystemExit(f"{' '.join(command)} failed:\n{result.stderr}")
+        raise SystemExit(f"{' '.join(command)} failed:\n{result.stdout}{result.stderr}")
     match = TIME_RE.search(result.stderr)
     if not match:
         raise SystemExit(f"no render time in the output of {gkrender}:\n{result.stderr}")
@@ -61,28 +64,37 @@ def main():
     if args.seeds < 2:
         parser.error("--seeds must be at least 2: the variance is the spread across seeds")
 
-    times = {b: [] for b in args.gkrender}
-    images = {b: [] for b in args.gkrender}
+    builds = list(enumerate(args.gkrender))  # by index: the same binary twice is an A/A check
+    times = {index: [] for index, _ in builds}
+    images = {index: [] for index, _ in builds}
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as work:
         for seed in range(1, args.seeds + 1):
-            for index, build in enumerate(args.gkrender):  # alternating: drift hits all
+            # Alternating, in reverse order every other seed: drift hits all alike.
+            for index, build in builds if seed % 2 else builds[::-1]:
                 seconds, rgb = render(build, args, seed, os.path.join(work, f"{index}.exr"))
-                times[build].append(seconds)
-                images[build].append(rgb)
+                times[index].append(seconds)
+                images[index].append(rgb)
 
     print(f"{args.scene} {args.res}, {args.spp} spp, {args.threads} threads, seeds 1..{args.seeds}, "
-          f"load {os.getloadavg()[0]:.1f}")
+          f"load {load_before:.1f} before, {os.getloadavg()[0]:.1f} after")
     baseline = None
-    for build in args.gkrender:
-        stack = np.stack(images[build]).astype(np.float64)
-        variance = stack.var(axis=0, ddof=1).mean()
+    for index, build in builds:
+        stack = np.stack(images[index]).astype(np.float64)
+        pixel_variance = stack.var(axis=0, ddof=1)
+        variance = pixel_variance.mean()
         mean = stack.mean()
-        # The image mean's standard error, from the per-image means' spread.
-        mean_error = stack.mean(axis=(1, 2, 3)).std(ddof=1) / np.sqrt(args.seeds)
-        seconds = statistics.median(times[build])
+        # The image mean's standard error, from the variances of the pixels'
+        # channel means (pixels are independent, their channels are not; the
+        # few image means alone would give a shaky one).
+        pixel_means = stack.mean(axis=3)
+        mean_error = (np.sqrt(pixel_means.var(axis=0, ddof=1).sum() / args.seeds) /
+                      pixel_means[0].size)
+        seconds = statistics.median(times[index])
         efficiency = 1.0 / (variance * seconds)
-        baseline = baseline or efficiency
-        runs = " ".join(f"{t:.2f}" for t in times[build])
+        if baseline is None:
+            baseline = efficiency
+        runs = " ".join(f"{t:.2f}" for t in times[index])
         print(f"{build}: median {seconds:.2f} s (runs {runs}), pixel variance {variance:.6f}, "
               f"image mean {mean:.5f} +- {mean_error:.5f}, efficiency x{efficiency / baseline:.2f}")
 

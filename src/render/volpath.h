@@ -126,10 +126,10 @@ private:
     }
 
     /// Whether scattering event number `depth` takes an emitter sample of
-    /// `light`: a delta always, any other light unless phase samples find it
-    /// alone, and that one too at the first event. There it makes the
-    /// direct layer, which the paper's filters leave as it is: found by
-    /// escapes alone, that layer is noisier (docs/benchmarks.md, Renderer).
+    /// `light`: a delta always; with environment_nee, any other light unless
+    /// phase samples find it alone, and that one too at the first event. There it makes
+    /// the direct layer, which the paper's filters leave as it is: found by escapes
+    /// alone, that layer is noisier (docs/benchmarks.md, Renderer).
     bool emitter_sampled(const Light& light, int depth) const
     {
         if (light.is_delta()) return true;
@@ -137,7 +137,7 @@ private:
                (!light.found_by_phase_sampling() || depth == 1);
     }
 
-    // --- escape: lights at infinity, MIS-weighted against emitter sampling -
+    // --- escape: lights at infinity, MIS-weighted where emitter-sampled ---
     void add_escaped(const Vec3& w, int depth, const RGB& beta, float phase_pdf,
                      CameraSampleResult& r) const
     {

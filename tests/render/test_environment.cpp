@@ -233,7 +233,11 @@ TEST_CASE("the path tracer's MIS of the map agrees with phase sampling alone")
     const Lights lights = {std::make_shared<EnvironmentLight>(
         RGB(1), std::make_shared<EnvironmentMap>(w, h, texels))};
     HomogeneousMedium medium(Box3(Vec3(-1), Vec3(1)), 2.0f, RGB(0.8f), 0.6f);
+    // At max_depth 2 both take the light at the last event without the
+    // phase sample that would follow: an emitter sample, or phase alone's.
     PathSettings settings;
+    settings.max_depth = GENERATE(1000, 2);
+    INFO("max_depth " << settings.max_depth);
     PathSettings phase_only    = settings;
     phase_only.environment_nee = false;
     const Ray ray{Vec3(0.3f, 0.2f, 5), Vec3(0, 0, -1)};
@@ -281,6 +285,7 @@ TEST_CASE("a constant map renders like the constant environment")
     constant.lights     = {sun, std::make_shared<EnvironmentLight>(sky)};
     constant.render.spp = 2048;
     SceneDesc mapped    = constant;
+    mapped.render.seed  = constant.render.seed + 1; // independent, for the test's error
     // A map of ones, scaled by the same radiance.
     mapped.lights = {sun, std::make_shared<EnvironmentLight>(
                               sky, std::make_shared<EnvironmentMap>(

@@ -32,13 +32,13 @@ public:
     virtual bool is_delta() const = 0;
 
     /// A light whose radiance is the same from every direction is found by
-    /// the path's phase samples alone, as they leave the scene: the phase
-    /// function is then the exact importance of the light times the phase
-    /// function, and an emitter sample would only add a shadow ray and the
-    /// noise of a second strategy. (VolPath still takes one at the first
-    /// scattering event, for the direct layer. On the built-in cloud: 1.6x
-    /// the efficiency of emitter + phase sampling everywhere with MIS;
-    /// docs/benchmarks.md, Renderer.)
+    /// the path's phase samples alone, as they leave the scene: phase
+    /// sampling is then exact importance sampling of light times phase
+    /// function (transmittance aside), and an emitter sample would only add
+    /// a shadow ray and the noise of a second strategy. (VolPath still takes
+    /// one at the first scattering event, for the direct layer. On the
+    /// built-in cloud: about 1.5x the efficiency of emitter + phase sampling
+    /// with MIS at every event; docs/benchmarks.md, Renderer.)
     virtual bool found_by_phase_sampling() const { return false; }
 
     /// Light arriving at `p`, chosen with the uniforms (u1, u2); a delta
