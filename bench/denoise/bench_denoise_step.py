@@ -57,6 +57,9 @@ def main():
     parser.add_argument("--filter", default="gradient")
     parser.add_argument("--reps", type=int, default=5)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--baseline", metavar="GKDENOISE",
+                        help="another build's gkdenoise, timed in the same alternating "
+                             "runs (its step and its ratio to the kernel)")
     parser.add_argument("--whole-frame", action="store_true",
                         help="also time the step with GKDENOISE_WHOLE_FRAME=1 (the "
                              "paper's filters over the whole frame, as before issue 12)")
@@ -70,8 +73,11 @@ def main():
     image = (rng.random((height, width, 3), dtype=np.float32) * 100).astype(np.float32)
     opencv_seconds(image)  # warm-up
 
-    step, kernel, whole, stages = [], [], [], {}
+    step, kernel, whole, baseline, stages = [], [], [], [], {}
     for _ in range(args.reps):
+        if args.baseline:
+            baseline.append(denoise_step_seconds(args.baseline, args.frame, args.filter,
+                                                 args.threads)[0])
         seconds, by_stage = denoise_step_seconds(args.gkdenoise, args.frame, args.filter,
                                                  args.threads)
         step.append(seconds)
@@ -88,7 +94,12 @@ def main():
           f"(runs {', '.join(f'{v:.3f}' for v in step)})")
     print(f"cv2.bilateralFilter d=13: median {k:.3f} s "
           f"(runs {', '.join(f'{v:.3f}' for v in kernel)})")
-    print(f"ratio step / kernel: {s / k:.2f}")
+    print(f"ratio step / kernel: {s / k:.2f}; {1e9 * s / (width * height):.0f} ns a pixel")
+    if baseline:
+        b = statistics.median(baseline)
+        print(f"baseline {args.baseline} step: median {b:.3f} s (runs "
+              f"{', '.join(f'{v:.3f}' for v in baseline)}), ratio to kernel {b / k:.2f}; "
+              f"this build {b / s:.2f}x as fast")
     if stages:
         print("stages (medians; the plugins' runs are within filters): " +
               ", ".join(f"{name} {statistics.median(values):.3f} s"

@@ -341,6 +341,8 @@ struct Inputs {
     /// "color" and the 3-channel layers that were finite as read, so that
     /// their channels in the frame need no repair when read again.
     std::set<std::string> read_finite;
+    /// Layers already made what the plugins are promised (LayerImages).
+    std::set<std::string> conforming;
     const std::vector<float>& at(const std::string& name) const
     {
         return layers.at(name);
@@ -483,8 +485,9 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
 {
     const size_t n = size_t(inputs.width) * inputs.height;
     LayerImages layers;
-    layers.region = region.box;
-    layers.used   = region.pixels.empty() ? nullptr : region.pixels.data();
+    layers.region     = region.box;
+    layers.used       = region.pixels.empty() ? nullptr : region.pixels.data();
+    layers.conforming = inputs.conforming;
     for (const auto& [name, data] : inputs.layers)
         layers.inputs[name] = data.data();
     fault_in_heap(plugin.outputs().size() * n * 3 * sizeof(float));
@@ -735,6 +738,19 @@ bool to_lab(const FilterSetup& filters, const DenoiseParams& params,
         return false;
     inputs.layers["indirect_lab"] = std::move(lab);
     return true;
+}
+
+/// The gradient made unit-or-zero in place (read_inputs made it finite),
+/// once for every plugin that reads it: each run would otherwise check it
+/// and normalise a copy, at 4K a 200 MB plane more while the filter's
+/// planes are held.
+void normalise_gradient(Inputs& inputs)
+{
+    auto gradient       = inputs.layers.find("gradient");
+    const size_t pixels = size_t(inputs.width) * size_t(inputs.height);
+    if (gradient == inputs.layers.end() || gradient->second.size() != 3 * pixels) return;
+    normalise_directions(gradient->second.data(), pixels);
+    inputs.conforming.insert("gradient");
 }
 
 /// Lets go of what no filter reads: the colour and the light layers were
@@ -1077,6 +1093,7 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     if (filters.temporal &&
         !average_over_window(filters, spec, roi, params, inputs, error))
         return fail_plain(error);
+    normalise_gradient(inputs);
     times.layers = stage.lap();
     if (!to_lab(filters, params, space, xyz_space, inputs, error))
         return fail_plain(error);

@@ -28,6 +28,16 @@ bool holds_everywhere(size_t count, const Holds& holds)
     return !failed.load();
 }
 
+/// normalise_directions of one 3-vector.
+void normalise_direction(float* v)
+{
+    const double len =
+        std::sqrt(double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2]);
+    const double scale = (std::isfinite(len) && len > 1e-12) ? 1.0 / len : 0.0;
+    for (int c = 0; c < 3; ++c)
+        v[c] = float(v[c] * scale);
+}
+
 } // namespace
 
 bool all_finite(const float* values, size_t count)
@@ -75,13 +85,10 @@ NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xori
 
 void normalise_directions(float* v, size_t count)
 {
-    for (size_t i = 0; i < 3 * count; i += 3) {
-        const double len   = std::sqrt(double(v[i]) * v[i] + double(v[i + 1]) * v[i + 1] +
-                                       double(v[i + 2]) * v[i + 2]);
-        const double scale = (std::isfinite(len) && len > 1e-12) ? 1.0 / len : 0.0;
-        for (int c = 0; c < 3; ++c)
-            v[i + c] = float(v[i + c] * scale);
-    }
+    parallel_chunks(0, int64_t(count), [v](int64_t i0, int64_t i1) {
+        for (int64_t i = i0; i < i1; ++i)
+            normalise_direction(v + 3 * i);
+    });
 }
 
 bool directions_normalised(const float* v, size_t count)
@@ -89,7 +96,7 @@ bool directions_normalised(const float* v, size_t count)
     return holds_everywhere(count, [v](size_t i0, size_t i1) {
         for (size_t i = i0; i < i1; ++i) {
             float unit[3] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
-            normalise_directions(unit, 1);
+            normalise_direction(unit);
             if (std::memcmp(unit, v + 3 * i, sizeof unit) != 0) return false;
         }
         return true;

@@ -27,7 +27,8 @@ NonFiniteReport repair_nonfinite(float* pixels3, int width, int height, int xori
 
 /// Makes each of `count` interleaved 3-vectors unit length, or zero where it
 /// has no usable direction (zero, tiny, NaN, Inf). Renders average unit
-/// gradients over a pixel, which shortens them.
+/// gradients over a pixel, which shortens them. In parallel chunks; each
+/// vector's result does not depend on the split.
 void normalise_directions(float* vectors3, size_t count);
 
 /// Whether normalise_directions would leave each of `count` 3-vectors as it

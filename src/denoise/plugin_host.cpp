@@ -465,7 +465,8 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
         // read-only to plugins): a copy per layer costs a frame's worth of
         // memory for the volume filter's dozen inputs.
         float* input = const_cast<float*>(pixels);
-        if (pixels && needs_repair(l, pixels, size_t(width) * height)) {
+        if (pixels && !layers.conforming.count(l.name) &&
+            needs_repair(l, pixels, size_t(width) * height)) {
             repaired.push_back(repaired_input(l, pixels, width, height));
             input = repaired.back().data();
         }

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,11 @@ struct LayerImages {
     /// region_pixels lays them out (used_pixel_bits). Null: every pixel of
     /// the region.
     const unsigned char* used = nullptr;
+    /// Inputs the caller has already made what filter_plugin.h promises
+    /// (finite; the gradient unit or zero), which run() passes without
+    /// checking again: the check is a pass over the layer, and a gradient
+    /// that fails it (a render's, averaged over the pixel) is copied whole.
+    std::set<std::string> conforming;
 };
 
 /// A bit per pixel, in pages of its own (memory_reuse.h).
