@@ -31,13 +31,15 @@ const char kHelp[] =
 int run(const gkd_filter_job* job)
 {
     return run_window_filter(job, "bilateral", [job](int radius) {
-        const Planes3 lab = deinterleave(
-            input_pixels(job, 0), job->width, job->height, padding_for_radius(radius),
-            cache_friendly_stride(job->width), job->nthreads);
+        const PixelRegion region = job_region(job);
+        const Planes3 lab =
+            deinterleave(input_pixels(job, 0), job->width, job->height,
+                         padding_for_radius(radius), cache_friendly_stride(job->width),
+                         job->nthreads, rows_read(region, radius, job->height));
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         const BilateralKernel kernel(lab, job->params[kSigmaL]);
         filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
-                                job->nthreads, job_region(job));
+                                job->nthreads, region);
         return 0;
     });
 }

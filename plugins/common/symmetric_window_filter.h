@@ -46,9 +46,11 @@ public:
         }
     };
 
-    SumPlanes(int stride, int height, int pad)
-        : w_(stride, height, pad), L_(stride, height, pad), a_(stride, height, pad),
-          b_(stride, height, pad)
+    /// For the rows that `like` holds, indexed as it is.
+    SumPlanes(const Planes3& like, int pad)
+        : w_(like.stride, like.rows.count(), pad),
+          L_(like.stride, like.rows.count(), pad),
+          a_(like.stride, like.rows.count(), pad), b_(like.stride, like.rows.count(), pad)
     {
     }
     View view() { return {w_.data(), L_.data(), a_.data(), b_.data()}; }
@@ -180,6 +182,8 @@ inline int symmetric_band_rows(int radius, int width)
 /// Their sums receive terms from their own rows and the r rows above, from
 /// the blocks that CentreBlocks keeps, on the whole image's band grid: the
 /// same terms in the same order as for the whole image, bit for bit.
+/// `src` holds at least rows_read(region, radius, src.height), and the sums
+/// are made for the rows it holds.
 template <class Kernel>
 void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
                              const SpatialKernel& spatial, float* out, int nthreads,
@@ -188,7 +192,7 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
     const int r                           = spatial.radius();
     const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.stride);
     const TapList taps{half.data(), half.size()};
-    SumPlanes storage(src.stride, src.height, padding_for_radius(r));
+    SumPlanes storage(src, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
     const CentreBlocks centres(region, src.width, src.height, r, nthreads);
 

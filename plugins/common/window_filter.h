@@ -94,24 +94,47 @@ struct Planes3View {
     const float* c[3];
 };
 
-/// Three planes (L*, a*, b* or a 3-vector field) of one image. Plane
-/// indices run over rows `stride` floats apart; pixel() is the index of the
-/// same pixel in an interleaved, unpadded image (the job's buffers).
+/// Rows [first, end) of an image.
+struct RowRange {
+    int first = 0, end = 0;
+    int count() const { return end - first; }
+};
+
+/// The rows a window of `radius` reads for the pixels of `region`, within
+/// an image `height` rows tall: the region's rows and `radius` more on each
+/// side.
+inline RowRange rows_read(const PixelRegion& region, int radius, int height)
+{
+    return {std::max(0, region.y_begin - radius),
+            std::min(height, region.y_end + radius)};
+}
+
+/// Three planes (L*, a*, b* or a 3-vector field) of rows `rows` of a
+/// width x height image (all of them unless given: a filter that runs for
+/// a region holds only the rows it reads). Plane indices run over rows
+/// `stride` floats apart, from the first of `rows`; pixel() is the index
+/// of the same pixel in an interleaved, unpadded image (the job's buffers).
 struct Planes3 {
     int width = 0, height = 0, stride = 0;
+    RowRange rows; // held
     Plane c[3];
 
     Planes3() = default;
     Planes3(int w, int h, int pad, int row_stride = 0)
-        : width(w), height(h),
-          stride(row_stride > 0 ? row_stride : w), c{Plane(stride, h, pad),
-                                                     Plane(stride, h, pad),
-                                                     Plane(stride, h, pad)}
+        : Planes3(w, h, pad, row_stride, RowRange{0, h})
     {
     }
-    size_t index(int x, int y) const { return size_t(y) * stride + x; }
+    Planes3(int w, int h, int pad, int row_stride, RowRange rows)
+        : width(w), height(h), stride(row_stride > 0 ? row_stride : w),
+          rows(rows), c{Plane(stride, rows.count(), pad),
+                        Plane(stride, rows.count(), pad),
+                        Plane(stride, rows.count(), pad)}
+    {
+    }
+    size_t index(int x, int y) const { return size_t(y - rows.first) * stride + x; }
     size_t pixel(int x, int y) const { return size_t(y) * width + x; }
-    size_t size() const { return size_t(stride) * height; }
+    /// Floats per plane, of the rows held.
+    size_t size() const { return size_t(stride) * rows.count(); }
     Planes3View view() const { return {{c[0].data(), c[1].data(), c[2].data()}}; }
 };
 
@@ -245,15 +268,16 @@ void for_each_row(int height, int nthreads, const RowFn& row_fn)
     for_each_index(height, nthreads, row_fn);
 }
 
-/// Planes of an interleaved 3-channel image, rows `stride` floats apart (the
-/// window filters pass cache_friendly_stride), made by rows on `nthreads`
-/// threads (at 2K a serial copy of a plugin's inputs took as long as a
-/// tenth of its filtering).
+/// Planes of rows `rows` of an interleaved 3-channel image, rows `stride`
+/// floats apart (the window filters pass cache_friendly_stride), made by
+/// rows on `nthreads` threads (at 2K a serial copy of a plugin's inputs
+/// took as long as a tenth of its filtering).
 inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
-                            int stride, int nthreads)
+                            int stride, int nthreads, RowRange rows)
 {
-    Planes3 planes(width, height, pad, stride);
-    for_each_row(height, nthreads, [&](int y) {
+    Planes3 planes(width, height, pad, stride, rows);
+    for_each_row(rows.count(), nthreads, [&](int i) {
+        const int y = rows.first + i;
         for (int k = 0; k < 3; ++k) {
             float* row = planes.c[k].data() + planes.index(0, y);
             for (int x = 0; x < width; ++x)
@@ -261,6 +285,14 @@ inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
         }
     });
     return planes;
+}
+
+/// All the rows of the image.
+inline Planes3 deinterleave(const float* pixels, int width, int height, int pad,
+                            int stride, int nthreads)
+{
+    return deinterleave(pixels, width, height, pad, stride, nthreads,
+                        RowRange{0, height});
 }
 
 /// sum w and sum w * Lab(y) of kLanes pixels.

@@ -73,9 +73,10 @@ struct GradientKernel {
 
 Plane gradient_presence(const Planes3& gradient, int pad, int nthreads)
 {
-    Plane has(gradient.stride, gradient.height, pad);
-    for_each_row(gradient.height, nthreads, [&](int y) {
-        for (size_t i = gradient.index(0, y), end = i + gradient.stride; i < end; ++i) {
+    Plane has(gradient.stride, gradient.rows.count(), pad);
+    for_each_row(gradient.rows.count(), nthreads, [&](int row) {
+        const size_t first = gradient.index(0, gradient.rows.first + row);
+        for (size_t i = first; i < first + gradient.stride; ++i) {
             const float g2 = gradient.c[0][i] * gradient.c[0][i] +
                              gradient.c[1][i] * gradient.c[1][i] +
                              gradient.c[2][i] * gradient.c[2][i];
@@ -90,13 +91,15 @@ int run(const gkd_filter_job* job)
     return run_window_filter(job, "gradient", [job](int radius) {
         if (!input_pixels(job, 1))
             return fail(job, "gradient: no gradient layer was passed");
-        const int pad = padding_for_radius(radius);
+        const int pad            = padding_for_radius(radius);
+        const PixelRegion region = job_region(job);
+        const RowRange rows      = rows_read(region, radius, job->height);
         const Planes3 lab =
             deinterleave(input_pixels(job, 0), job->width, job->height, pad,
-                         cache_friendly_stride(job->width), job->nthreads);
+                         cache_friendly_stride(job->width), job->nthreads, rows);
         const Planes3 gradient =
             deinterleave(input_pixels(job, 1), job->width, job->height, pad,
-                         cache_friendly_stride(job->width), job->nthreads);
+                         cache_friendly_stride(job->width), job->nthreads, rows);
         const Plane has = gradient_presence(gradient, pad, job->nthreads);
         const SpatialKernel spatial(radius, job->params[kSigmaD]);
         auto scale = [job](int param) {
@@ -105,7 +108,7 @@ int run(const gkd_filter_job* job)
         const GradientKernel kernel{lab.view(), gradient.view(), has.data(),
                                     scale(kSigmaL), scale(kSigmaG)};
         filter_window_symmetric(kernel, lab, spatial, output_pixels(job, 0),
-                                job->nthreads, job_region(job));
+                                job->nthreads, region);
         return 0;
     });
 }
