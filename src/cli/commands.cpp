@@ -867,10 +867,11 @@ Examples:
   mask= (a layer, or one channel such as ViewLayer.Combined.A) gradient=
   alpha=, and for the volume filter direct_a= direct_b= indirect_a=
   indirect_b= direct_variance= indirect_variance= guide_direct=
-  guide_indirect= (and motion_prev= motion_next= for frames=); colorspace= (default: the file's oiio:ColorSpace, else
-  scene_linear); xyz= (only if the config lacks the cie_xyz_d65_interchange
-  role). Each filtered light layer replaces its part of the colour, so light
-  the layers do not hold (background, surfaces) is kept.
+  guide_indirect= (and motion_prev= motion_next= for frames=);
+  colorspace= (default: the file's oiio:ColorSpace, else scene_linear);
+  xyz= (only if the config lacks the cie_xyz_d65_interchange role).
+  Each filtered light layer replaces its part of the colour, so light the
+  layers do not hold (background, surfaces) is kept.
   frames=K (0..8, default 0): for a shot read as a sequence with --frames,
   average each frame's half buffers with up to K frames before and after,
   reprojected along gkrender's motion layers, rejecting what does not match
@@ -898,11 +899,15 @@ file of the same render and hand the result to the deep one:
         }
         std::string usage =
             spec.name + (spec.synopsis.empty() ? "" : " " + spec.synopsis);
-        text += format("  {:<22} {}\n", usage, spec.help);
+        // Wrapped to 80 columns, each under its own column.
+        text += format("  {:<22} {}\n", usage, Strutil::wordwrap(spec.help, 80, 25));
         if (!spec.modifiers.empty())
-            text += format("  {:<22}   modifiers: {}{}\n", "",
-                           Strutil::join(spec.modifiers, ", "),
-                           spec.plugin_modifiers ? ", and the filter's parameters" : "");
+            text += format(
+                "  {:<22}   {}\n", "",
+                Strutil::wordwrap(
+                    "modifiers: " + Strutil::join(spec.modifiers, ", ") +
+                        (spec.plugin_modifiers ? ", and the filter's parameters" : ""),
+                    80, 27));
     }
     return text;
 }

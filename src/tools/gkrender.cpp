@@ -62,8 +62,10 @@ const char* kExamples = R"(Examples
   gkrender --scene cloud --spp 64 -o cloud.exr --preview cloud.png
   gkrender --scene shot.json --res 960x540 --deep shot_deep.exr -o shot.exr
   gkrender --scene cloud-anim --frames 1-48 --res 400x400 -o shot.####.exr
-  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer -o guides.exr
-  gkrender --scene cloud_vdb.json --camera-from arnold_beauty.exr --guides-only -o guides.exr)";
+  gkrender --scene from_blender.json --guides-only --layer-prefix ViewLayer \
+      -o guides.exr
+  gkrender --scene cloud_vdb.json --camera-from arnold_beauty.exr \
+      --guides-only -o guides.exr)";
 
 struct Options {
     std::string scene       = "cloud", output, deep_output, preview, write_vdb,
@@ -77,9 +79,11 @@ struct Options {
     std::string camera_from; // --camera-from; may have a frame wildcard
 };
 
-/// The flat file's layers, from the one AOV list.
+/// The flat file's layers, from the one AOV list, each summary wrapped to
+/// 80 columns under its own column.
 void print_layers()
 {
+    constexpr int kSummaryColumn = 29; // "  " + 26 for the channels + " "
     std::printf("\nLayers of the flat EXR (--no-guides leaves out the guides; the "
                 "motion layers are\nwritten for the frames of a shot)\n");
     for (const AovLayer& layer : aov_layers()) {
@@ -87,8 +91,10 @@ void print_layers()
         if (*layer.name)
             channels = std::string(layer.name) + "." +
                        (layer.channels.size() > 1 ? "{" + channels + "}" : channels);
-        std::printf("  %-26s %s%s\n", channels.c_str(), layer.summary,
-                    layer.guide ? " (guide)" : "");
+        const std::string summary =
+            std::string(layer.summary) + (layer.guide ? " (guide)" : "");
+        std::printf("  %-26s %s\n", channels.c_str(),
+                    Strutil::wordwrap(summary, 80, kSummaryColumn).c_str());
     }
 }
 

@@ -1,4 +1,6 @@
 // The command-line grammar: modifiers, error marking, frame wildcards, help.
+#include <sstream>
+
 #include <catch2/catch.hpp>
 
 #include "cli/command_line.h"
@@ -92,13 +94,44 @@ TEST_CASE("a frame range is refused, not expanded, above the frame limit",
     CHECK(frames.size() == 1000000);
 }
 
+namespace {
+
+/// `text` with every run of blanks and line breaks made one space, so that
+/// wrapped help reads as the table's one-line text.
+std::string unwrapped(const std::string& text)
+{
+    std::string out;
+    for (char c : text) {
+        const bool blank = c == ' ' || c == '\n';
+        if (blank && (out.empty() || out.back() == ' ')) continue;
+        out += blank ? ' ' : c;
+    }
+    return out;
+}
+
+} // namespace
+
 TEST_CASE("--help names every command of the table with its help line", "[command_line]")
 {
-    std::string help = help_text();
+    const std::string help = unwrapped(help_text());
     for (const CommandSpec& command : command_table()) {
         INFO(command.name);
-        CHECK_THAT(help, Catch::Contains(command.name) && Catch::Contains(command.help));
+        CHECK_THAT(help, Catch::Contains(command.name) &&
+                             Catch::Contains(unwrapped(command.help)));
     }
     CHECK_THAT(help,
                Catch::Contains("left to right") && Catch::Contains("--cmd:name=value"));
+}
+
+TEST_CASE("--help fits 80 columns", "[command_line]")
+{
+    std::istringstream lines(help_text());
+    std::string line;
+    int number = 0;
+    while (std::getline(lines, line)) {
+        ++number;
+        INFO("line " << number << ": " << line);
+        CHECK(line.size() <= 80);
+    }
+    CHECK(number > 50); // the whole text was read
 }

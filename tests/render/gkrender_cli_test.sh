@@ -14,6 +14,16 @@ expect_error() {  # expect_error "pattern" args...
         echo "FAIL: gkrender $*: message lacks '$pattern':"; cat "$work/out"; failures=$((failures + 1))
     fi
 }
+# --help: exits 0, lists every layer (here the last of each kind), fits 80 columns.
+if ! "$gkrender" --help >"$work/help" 2>&1; then
+    echo "FAIL: gkrender --help exited non-zero"; failures=$((failures + 1))
+fi
+for layer in 'guide_indirect.{R,G,B}' 'optical_depth.Y' 'motion_next.{X,Y}'; do
+    grep -qF -- "$layer" "$work/help" || { echo "FAIL: --help lacks $layer"; failures=$((failures + 1)); }
+done
+if awk 'length > 80 { print "FAIL: --help line " NR " is " length " columns: " $0; bad = 1 } END { exit !bad }' "$work/help"; then
+    failures=$((failures + 1))
+fi
 expect_error "did you mean '--spp'" --sp 4 -o "$work/a.exr"
 expect_error "no output" --scene cloud
 expect_error "unknown built-in scene 'clod'" --scene clod -o "$work/a.exr"
