@@ -5,6 +5,9 @@ bilateral kernel on an image of the same size, alternating, in one run
 
     gkrender --scene cloud --res 2000x2000 --spp 2 -o frame2k.exr
     python bench/denoise/bench_denoise_step.py frame2k.exr --reps 7
+    python bench/denoise/bench_denoise_step.py frame2k.exr --baseline OLD/bin/gkdenoise
+
+(--baseline times another build's step in the same alternating runs.)
 
 Needs numpy and opencv-python-headless (PyPI). The --denoise time is the one
 `--runstats` prints for that command (layer lookup, checks, Lab, filters,
@@ -74,12 +77,18 @@ def main():
     opencv_seconds(image)  # warm-up
 
     step, kernel, whole, baseline, stages = [], [], [], [], {}
-    for _ in range(args.reps):
-        if args.baseline:
+    for rep in range(args.reps):
+        # The baseline runs before this build in even reps and after it in
+        # odd ones, so that what one run leaves behind (page cache, a warm
+        # heap in the kernel) does not always favour the same build.
+        if args.baseline and rep % 2 == 0:
             baseline.append(denoise_step_seconds(args.baseline, args.frame, args.filter,
                                                  args.threads)[0])
         seconds, by_stage = denoise_step_seconds(args.gkdenoise, args.frame, args.filter,
                                                  args.threads)
+        if args.baseline and rep % 2 == 1:
+            baseline.append(denoise_step_seconds(args.baseline, args.frame, args.filter,
+                                                 args.threads)[0])
         step.append(seconds)
         for name, value in by_stage.items():
             stages.setdefault(name, []).append(value)

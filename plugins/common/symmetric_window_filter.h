@@ -4,12 +4,13 @@
 //
 // Every pixel x pairs with the neighbours y = x + d of the forward half
 // window (d after 0 in row-major order), and the pixels before it reach x
-// through their own forward halves. The sums live in full-image planes;
-// bands of rows run in parallel, and the order in which a sum receives its
-// terms depends only on the image and the radius, never on the thread
+// through their own forward halves. The sums live in planes of the rows the
+// source holds, indexed as it is; bands of rows run in parallel, and the order in which a
+// sum receives its terms depends only on the image and the radius, never on the thread
 // count, so the result is bitwise the same on any number of threads.
 #pragma once
 
+#include <cassert>
 #include <cstddef>
 #include <vector>
 
@@ -109,7 +110,7 @@ inline void accumulate_block(const Kernel& kernel, const Planes3& src,
     const Planes3View planes = src.view();
     const auto centre        = k.centre(c);
     const LabVec self        = load_lab(planes, c);
-    const int last_row       = src.height - 1 - y;
+    const int last_row       = src.rows.end - 1 - y; // the last held row, from y
 
     WeightedSum own; // the x side of every pair, kept in registers
     vfloat w = k.weight(centre, c, self, vfloat(spatial.log2_weight(0, 0)));
@@ -192,6 +193,9 @@ void filter_window_symmetric(const Kernel& kernel, const Planes3& src,
     const int r                           = spatial.radius();
     const std::vector<HalfWindowTap> half = forward_half_window(spatial, src.stride);
     const TapList taps{half.data(), half.size()};
+    const RowRange needed_rows = rows_read(region, r, src.height);
+    assert(src.rows.first <= needed_rows.first && needed_rows.end <= src.rows.end);
+    (void)needed_rows;
     SumPlanes storage(src, padding_for_radius(r));
     const SumPlanes::View sums = storage.view();
     const CentreBlocks centres(region, src.width, src.height, r, nthreads);

@@ -116,7 +116,7 @@ inline RowRange rows_read(const PixelRegion& region, int radius, int height)
 /// of the same pixel in an interleaved, unpadded image (the job's buffers).
 struct Planes3 {
     int width = 0, height = 0, stride = 0;
-    RowRange rows; // held
+    RowRange rows; // the rows the planes hold; index() counts from rows.first
     Plane c[3];
 
     Planes3() = default;

@@ -899,8 +899,11 @@ file of the same render and hand the result to the deep one:
         }
         std::string usage =
             spec.name + (spec.synopsis.empty() ? "" : " " + spec.synopsis);
-        // Wrapped to 80 columns, each under its own column.
-        text += format("  {:<22} {}\n", usage, Strutil::wordwrap(spec.help, 80, 25));
+        // Wrapped to 80 columns, each under its own column; a usage wider
+        // than its column puts the help on the next line.
+        if (usage.size() > 22) text += format("  {}\n", usage);
+        text += format("  {:<22} {}\n", usage.size() > 22 ? "" : usage,
+                       Strutil::wordwrap(spec.help, 80, 25));
         if (!spec.modifiers.empty())
             text += format(
                 "  {:<22}   {}\n", "",

@@ -1,10 +1,12 @@
 // The plugin host: discovery, the ISA variant choice, descriptor checks,
 // strict parameters, help text and the input repairs it promises plugins.
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 
 #include <unistd.h>
 
+#include "denoise/pixel_repair.h"
 #include "filter_test_support.h"
 
 using namespace gk;
@@ -327,4 +329,37 @@ TEST_CASE("a NaN or Inf pixel is repaired and does not spread to its neighbours"
 TEST_CASE("the gradient filter without a gradient layer is refused")
 {
     CHECK_THAT(run_error("gradient", 16, 16), Contains("needs a gradient layer"));
+}
+
+TEST_CASE("a gradient the caller marks conforming is passed as it is; otherwise the host "
+          "normalises a copy first, with the same arithmetic")
+{
+    const LabImage img = noisy_image(24, 20, 4);
+    std::vector<float> long_gradient(img.gradient);
+    for (float& g : long_gradient)
+        g *= 2.0f; // a render's gradient, averaged over the pixel, is never unit length
+    std::vector<float> unit_gradient(long_gradient);
+    normalise_directions(unit_gradient.data(), unit_gradient.size() / 3);
+
+    std::string error;
+    const FilterPlugin* plugin = built_plugins().find("gradient", error);
+    REQUIRE(plugin);
+    std::vector<double> params;
+    REQUIRE(plugin->resolve_params({}, params, error));
+    auto filtered = [&](const std::vector<float>& gradient, bool conforming) {
+        std::vector<float> out(img.lab.size(), 0.0f);
+        LayerImages layers;
+        layers.inputs["indirect_lab"]  = img.lab.data();
+        layers.inputs["gradient"]      = gradient.data();
+        layers.outputs["indirect_lab"] = out.data();
+        if (conforming) layers.conforming.insert("gradient");
+        REQUIRE(plugin->run(img.width, img.height, layers, params, 2, error));
+        return out;
+    };
+    const std::vector<float> repaired_by_host = filtered(long_gradient, false);
+    const std::vector<float> normalised_first = filtered(unit_gradient, true);
+    CHECK(std::memcmp(repaired_by_host.data(), normalised_first.data(),
+                      repaired_by_host.size() * sizeof(float)) == 0);
+    // Marked conforming, a gradient is not checked: the long one changes wG.
+    CHECK(filtered(long_gradient, true) != repaired_by_host);
 }
