@@ -5,9 +5,10 @@
 // Every pixel x pairs with the neighbours y = x + d of the forward half
 // window (d after 0 in row-major order), and the pixels before it reach x
 // through their own forward halves. The sums live in planes of the rows the
-// source holds, indexed as it is; bands of rows run in parallel, and the order in which a
-// sum receives its terms depends only on the image and the radius, never on the thread
-// count, so the result is bitwise the same on any number of threads.
+// source holds, indexed as it is; bands of rows run in parallel, and the
+// order in which a sum receives its terms depends only on the image and the
+// radius, never on the thread count, so the result is bitwise the same on
+// any number of threads.
 #pragma once
 
 #include <cassert>
