@@ -29,10 +29,13 @@
 namespace gkf {
 
 struct CrossRegressionSettings {
-    int radius       = 8;    // window half-width
-    int patch_radius = 3;    // NL-means patch half-width
-    float k          = 1.0f; // NL-means bandwidth, in standard deviations
-    float ridge      = 1e-3f;
+    /// Window half-widths, ascending: one estimate for each (nested windows
+    /// share one pass over the largest's offsets, cross_regression_tile).
+    std::vector<int> radii = {8};
+    int patch_radius       = 3;    // NL-means patch half-width
+    float k                = 1.0f; // NL-means bandwidth, in standard deviations
+    float ridge            = 1e-3f;
+    int largest_radius() const { return radii.back(); }
 };
 
 /// Planar RGB views of the data of one regression.
@@ -399,18 +402,38 @@ inline void accumulate_offsets(const RegressionInputs& in, int width, int y, int
         one(k, std::max(lo[k], common_hi), hi[k]);
 }
 
-/// out(p) for the pixels of `tile`: the regression estimate at every pixel.
-/// `out` is planar RGB of the whole image. A tile's sums are rows x columns x
-/// 27 floats, which is what has to stay in cache while every offset of the
-/// window passes over them.
+/// Adds the terms of the offsets (dx0 + k, dy), k < count, that lie in the
+/// window of radius `radius` (accumulate_offsets for that part of them).
+inline void accumulate_in_window(const RegressionInputs& in, int width, int y, int dx0,
+                                 int dy, int count, int radius, int x0, int x1,
+                                 size_t stride, const float* const* weights,
+                                 float* __restrict row_sums, float* __restrict scratch)
+{
+    const int first = std::max(dx0, -radius), last = std::min(dx0 + count - 1, radius);
+    if (std::abs(dy) > radius || first > last) return;
+    accumulate_offsets(in, width, y, first, dy, last - first + 1, x0, x1, stride,
+                       weights + (first - dx0), row_sums, scratch);
+}
+
+/// out[i](p) for the pixels of `tile`: the regression estimate over the
+/// window of s.radii[i]. Each `out` is planar RGB of the whole image. A
+/// tile's sums are rows x columns x 27 floats a window, which is what has to
+/// stay in cache while every offset of the window passes over them.
+///
+/// A weight depends on its offset and not on the window, so one pass over
+/// the largest window's offsets serves the smaller ones too: their distances
+/// and weights are computed once. Each window's sums get the terms of its own
+/// offsets in raster order, the order a pass of its own would add them in, so
+/// its estimate is the same, bit for bit.
 inline void cross_regression_tile(const RegressionInputs& in, int width, int height,
                                   const Tile& tile, const CrossRegressionSettings& s,
-                                  Planes3& out)
+                                  const std::vector<Planes3*>& out)
 {
     using namespace detail;
-    const int r = s.radius, f = s.patch_radius;
-    const int guides = int(in.guides.size());
-    const int nsums  = num_sums(guides);
+    const int r = s.largest_radius(), f = s.patch_radius;
+    const size_t windows = s.radii.size();
+    const int guides     = int(in.guides.size());
+    const int nsums      = num_sums(guides);
     const int rows = tile.y1 - tile.y0, cols = tile.x1 - tile.x0;
     // Distances cover the tile and the patch's reach around it.
     const int d0 = std::max(0, tile.y0 - f), d1 = std::min(height, tile.y1 + f);
@@ -434,8 +457,10 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
     for (int x = xa; x < xb; ++x)
         inv_count[size_t(x - xa)] =
             1.0f / float(std::min(width - 1, x + f) - std::max(0, x - f) + 1);
-    // Per tile row, channel and entry, a row of sums.
-    std::vector<float> sums(size_t(rows) * 3 * nsums * stride, 0.0f);
+    // Per window, tile row, channel and entry, a row of sums.
+    const size_t row_sums = 3 * size_t(nsums) * stride;
+    std::vector<std::vector<float>> sums(
+        windows, std::vector<float>(size_t(rows) * row_sums, 0.0f));
     const float k2 = s.k * s.k;
 
     for (int dy = -r; dy <= r; ++dy)
@@ -470,22 +495,26 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
                             .store(&weight[k][size_t(x)]);
                     }
                 }
-                accumulate_offsets(
-                    in, width, y, dx0, dy, count, tile.x0, tile.x1, stride, weights,
-                    &sums[size_t(y - tile.y0) * 3 * nsums * stride], scratch.data());
+                for (size_t i = 0; i < windows; ++i)
+                    accumulate_in_window(in, width, y, dx0, dy, count, s.radii[i],
+                                         tile.x0, tile.x1, stride, weights,
+                                         &sums[i][size_t(y - tile.y0) * row_sums],
+                                         scratch.data());
             }
         }
     float entries[num_sums(kMaxGuides)];
-    for (int y = tile.y0; y < tile.y1; ++y)
-        for (int c = 0; c < 3; ++c) {
-            const float* row_sums = &sums[(size_t(y - tile.y0) * 3 + c) * nsums * stride];
-            for (int x = 0; x < cols; ++x) {
-                for (int e = 0; e < nsums; ++e)
-                    entries[e] = row_sums[size_t(e) * stride + size_t(x)];
-                out.c[c][size_t(y) * width + size_t(tile.x0 + x)] =
-                    solve_intercept(entries, guides, s.ridge);
+    for (size_t i = 0; i < windows; ++i)
+        for (int y = tile.y0; y < tile.y1; ++y)
+            for (int c = 0; c < 3; ++c) {
+                const float* channel_sums =
+                    &sums[i][size_t(y - tile.y0) * row_sums + size_t(c) * nsums * stride];
+                for (int x = 0; x < cols; ++x) {
+                    for (int e = 0; e < nsums; ++e)
+                        entries[e] = channel_sums[size_t(e) * stride + size_t(x)];
+                    out[i]->c[c][size_t(y) * width + size_t(tile.x0 + x)] =
+                        solve_intercept(entries, guides, s.ridge);
+                }
             }
-        }
 }
 
 /// Copies rows [r0, r1) x columns [c0, c1) of three planes of a width-wide
@@ -509,9 +538,10 @@ inline Planes3View copy_region(const Planes3View& in, int width, int r0, int r1,
 /// pixel, 4096^2 cost 1.4x of 400^2 reading the image in place.
 inline void cross_regression_tile_compact(const RegressionInputs& in, int width,
                                           int height, const Tile& tile,
-                                          const CrossRegressionSettings& s, Planes3& out)
+                                          const CrossRegressionSettings& s,
+                                          const std::vector<Planes3*>& out)
 {
-    const int reach = s.radius + s.patch_radius;
+    const int reach = s.largest_radius() + s.patch_radius;
     const int r0 = std::max(0, tile.y0 - reach), r1 = std::min(height, tile.y1 + reach);
     const int c0 = std::max(0, tile.x0 - reach), c1 = std::min(width, tile.x1 + reach);
     const int w = c1 - c0, h = r1 - r0;
@@ -524,13 +554,20 @@ inline void cross_regression_tile_compact(const RegressionInputs& in, int width,
     for (size_t j = 0; j < in.guides.size(); ++j)
         local.guides.push_back(
             copy_region(in.guides[j], width, r0, r1, c0, c1, storage[3 + j]));
-    Planes3 local_out(w, h, 0);
+    std::vector<Planes3> local_out;
+    std::vector<Planes3*> local_views;
+    for (size_t i = 0; i < out.size(); ++i)
+        local_out.emplace_back(w, h, 0);
+    for (Planes3& planes : local_out)
+        local_views.push_back(&planes);
     const Tile local_tile{tile.x0 - c0, tile.x1 - c0, tile.y0 - r0, tile.y1 - r0};
-    cross_regression_tile(local, w, h, local_tile, s, local_out);
-    for (int c = 0; c < 3; ++c)
-        for (int y = tile.y0; y < tile.y1; ++y)
-            std::copy_n(&local_out.c[c][size_t(y - r0) * w + size_t(tile.x0 - c0)],
-                        tile.x1 - tile.x0, &out.c[c][size_t(y) * width + tile.x0]);
+    cross_regression_tile(local, w, h, local_tile, s, local_views);
+    for (size_t i = 0; i < out.size(); ++i)
+        for (int c = 0; c < 3; ++c)
+            for (int y = tile.y0; y < tile.y1; ++y)
+                std::copy_n(&local_out[i].c[c][size_t(y - r0) * w + size_t(tile.x0 - c0)],
+                            tile.x1 - tile.x0,
+                            &out[i]->c[c][size_t(y) * width + tile.x0]);
 }
 
 } // namespace gkf

@@ -90,10 +90,11 @@ private:
 };
 
 // The work is split into tiles of 32 x 128 pixels: their sums (27 floats a
-// pixel, 442 kB) stay in the L2 cache while every window offset passes over
-// them, and the patch's reach around a tile (3 pixels each side) costs 5-20 %
-// more distances. Whole-width bands of 32 rows were 1.2x slower per pixel at
-// 800^2 than at 400^2.
+// pixel and window, 442 kB for one window) stay in the L2 cache while every
+// window offset passes over them, and the patch's reach around a tile (3
+// pixels each side) costs 5-20 % more distances. Whole-width bands of 32 rows
+// were 1.2x slower per pixel at 800^2 than at 400^2. With the two windows'
+// sums (884 kB), tiles of 16 and 24 rows were no faster at 400^2.
 constexpr int kTileRows = 32, kTileCols = 128;
 
 /// The tiles of a width x height image, row by row.
@@ -175,12 +176,11 @@ std::vector<float> choose_larger(const std::array<Planes3, 2>& small,
 }
 
 /// Filters one light layer: both halves, each weighted by the other, for
-/// each candidate radius (one, or the smaller and the larger); per pixel the
-/// one with the lower estimated error is kept, blended over the choice's
-/// neighbourhood.
+/// each candidate radius in `settings` (one, or the smaller and the larger);
+/// per pixel the one with the lower estimated error is kept, blended over the
+/// choice's neighbourhood.
 bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, float* out,
-                  const CrossRegressionSettings& settings, const std::vector<int>& radii,
-                  Progress& progress)
+                  const CrossRegressionSettings& settings, Progress& progress)
 {
     const int w = job->width, h = job->height;
     const size_t n       = size_t(w) * h;
@@ -203,20 +203,23 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
     };
     const std::vector<Tile> tiles = tiles_of(w, h);
     const int ntiles              = int(tiles.size());
-    const int ncand               = int(radii.size());
-    std::vector<std::array<Planes3, 2>> estimate(static_cast<size_t>(ncand));
+    const size_t ncand            = settings.radii.size();
+    std::vector<std::array<Planes3, 2>> estimate(ncand);
     for (auto& e : estimate)
         e = {Planes3(w, h, 0), Planes3(w, h, 0)};
+    // Per half, each candidate's estimate (one pass serves them all).
+    std::array<std::vector<Planes3*>, 2> half_estimates;
+    for (int half = 0; half < 2; ++half)
+        for (auto& e : estimate)
+            half_estimates[size_t(half)].push_back(&e[size_t(half)]);
     for_each_index(
-        ncand * 2 * ntiles, job->nthreads,
+        2 * ntiles, job->nthreads,
         [&](int task) {
             if (progress.stopped()) return;
-            const int cand = task / (2 * ntiles), half = task / ntiles % 2;
-            CrossRegressionSettings s = settings;
-            s.radius                  = radii[size_t(cand)];
+            const int half = task / ntiles;
             cross_regression_tile_compact(inputs[half], w, h,
-                                          tiles[size_t(task % ntiles)], s,
-                                          estimate[size_t(cand)][size_t(half)]);
+                                          tiles[size_t(task % ntiles)], settings,
+                                          half_estimates[size_t(half)]);
             progress.advance();
         },
         1);
@@ -240,18 +243,18 @@ int run(const gkd_filter_job* job)
 {
     try {
         CrossRegressionSettings settings;
-        settings.radius = int(job->params[kRadius]);
+        const int radius = int(job->params[kRadius]);
         // Smaller first: the blend weight t goes from the small to the large.
-        std::vector<int> radii = {settings.radius};
-        const int small        = std::max(1, (3 * settings.radius + 2) / 5);
-        if (job->params[kSelect] != 0 && small < settings.radius)
-            radii.insert(radii.begin(), small);
+        settings.radii  = {radius};
+        const int small = std::max(1, (3 * radius + 2) / 5);
+        if (job->params[kSelect] != 0 && small < radius)
+            settings.radii.insert(settings.radii.begin(), small);
         const int ntiles = int(tiles_of(job->width, job->height).size());
-        Progress progress(job, 2 * 2 * int(radii.size()) * ntiles);
+        Progress progress(job, 2 * 2 * ntiles);
         if (!filter_light(job, kDirectA, kDirectB, kDirectVariance,
-                          output_pixels(job, kDirect), settings, radii, progress) ||
+                          output_pixels(job, kDirect), settings, progress) ||
             !filter_light(job, kIndirectA, kIndirectB, kIndirectVariance,
-                          output_pixels(job, kIndirect), settings, radii, progress))
+                          output_pixels(job, kIndirect), settings, progress))
             return GKD_RUN_CANCELLED;
         return GKD_RUN_OK;
     } catch (const std::exception& e) {
