@@ -517,17 +517,36 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
             }
 }
 
-/// Copies rows [r0, r1) x columns [c0, c1) of three planes of a width-wide
-/// image into `out` (its own planes, (c1 - c0) wide).
-inline Planes3View copy_region(const Planes3View& in, int width, int r0, int r1, int c0,
-                               int c1, std::vector<float>& storage)
+/// An interleaved RGB image (3 floats a pixel, as a job's layers are), each
+/// value read as `scale` times the one stored.
+struct InterleavedRGB {
+    const float* pixels = nullptr;
+    float scale         = 1.0f;
+    float at(size_t pixel, int c) const { return pixels[3 * pixel + size_t(c)] * scale; }
+};
+
+/// RegressionInputs as the job holds them: whole-image interleaved layers,
+/// made planar a tile at a time (cross_regression_tile_compact), so that no
+/// whole-image planes are held beside them (at 4K, 1 GB a light layer).
+struct RegressionSources {
+    InterleavedRGB target, weight_source, variance;
+    std::vector<InterleavedRGB> guides;
+};
+
+/// Copies rows [r0, r1) x columns [c0, c1) of a width-wide interleaved image
+/// into `storage` as three planes, (c1 - c0) wide.
+inline Planes3View copy_region(const InterleavedRGB& in, int width, int r0, int r1,
+                               int c0, int c1, std::vector<float>& storage)
 {
     const size_t w = size_t(c1 - c0), n = w * size_t(r1 - r0);
     storage.resize(3 * n);
-    for (int c = 0; c < 3; ++c)
-        for (int y = r0; y < r1; ++y)
-            std::copy_n(in.c[c] + size_t(y) * width + c0, w,
-                        storage.data() + c * n + size_t(y - r0) * w);
+    for (int y = r0; y < r1; ++y) {
+        const size_t first = size_t(y) * width + size_t(c0);
+        float* out         = storage.data() + size_t(y - r0) * w;
+        for (size_t x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c)
+                out[size_t(c) * n + x] = in.at(first + x, c);
+    }
     return {{storage.data(), storage.data() + n, storage.data() + 2 * n}};
 }
 
@@ -536,7 +555,7 @@ inline Planes3View copy_region(const Planes3View& in, int width, int r0, int r1,
 /// borders are the image's). Rows of a 4K image are 16 kB apart, and the
 /// window's 27 rows of 15 planes touch more pages than the TLB holds: per
 /// pixel, 4096^2 cost 1.4x of 400^2 reading the image in place.
-inline void cross_regression_tile_compact(const RegressionInputs& in, int width,
+inline void cross_regression_tile_compact(const RegressionSources& in, int width,
                                           int height, const Tile& tile,
                                           const CrossRegressionSettings& s,
                                           const std::vector<Planes3*>& out)

@@ -142,28 +142,31 @@ std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
 /// estimate against B's values and B's against A's, less the halves' own
 /// variance (an estimate independent of a half's noise), summed over channels.
 std::vector<float> estimated_error(const std::array<Planes3, 2>& estimate,
-                                   const Planes3& half_a, const Planes3& half_b,
-                                   const Planes3& half_variance)
+                                   const InterleavedRGB& half_a,
+                                   const InterleavedRGB& half_b,
+                                   const InterleavedRGB& half_variance)
 {
-    std::vector<float> e(half_a.size());
+    const Planes3 &of_a = estimate[0], &of_b = estimate[1];
+    std::vector<float> e(of_a.size());
     for (size_t i = 0; i < e.size(); ++i) {
         float sum = 0;
         for (int c = 0; c < 3; ++c) {
-            const float da = estimate[0].c[c][i] - half_b.c[c][i];
-            const float db = estimate[1].c[c][i] - half_a.c[c][i];
-            sum += 0.5f * (da * da + db * db) - half_variance.c[c][i];
+            const float da = of_a.c[c][i] - half_b.at(i, c);
+            const float db = of_b.c[c][i] - half_a.at(i, c);
+            sum += 0.5f * (da * da + db * db) - half_variance.at(i, c);
         }
         e[i] = sum;
     }
-    return box_blur(e, half_a.width, half_a.height, kErrorRadius);
+    return box_blur(e, of_a.width, of_a.height, kErrorRadius);
 }
 
 /// Per pixel, the fraction of its neighbourhood where the larger window's
 /// estimated error is the lower one.
 std::vector<float> choose_larger(const std::array<Planes3, 2>& small,
                                  const std::array<Planes3, 2>& large,
-                                 const Planes3& half_a, const Planes3& half_b,
-                                 const Planes3& half_variance)
+                                 const InterleavedRGB& half_a,
+                                 const InterleavedRGB& half_b,
+                                 const InterleavedRGB& half_variance)
 {
     const std::vector<float> small_error =
         estimated_error(small, half_a, half_b, half_variance);
@@ -172,7 +175,7 @@ std::vector<float> choose_larger(const std::array<Planes3, 2>& small,
     std::vector<float> larger(small_error.size());
     for (size_t i = 0; i < larger.size(); ++i)
         larger[i] = large_error[i] < small_error[i] ? 1.0f : 0.0f;
-    return box_blur(larger, half_a.width, half_a.height, kChoiceRadius);
+    return box_blur(larger, small[0].width, small[0].height, kChoiceRadius);
 }
 
 /// Filters one light layer: both halves, each weighted by the other, for
@@ -183,23 +186,16 @@ bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, f
                   const CrossRegressionSettings& settings, Progress& progress)
 {
     const int w = job->width, h = job->height;
-    const size_t n       = size_t(w) * h;
-    const Planes3 half_a = deinterleave(input_pixels(job, a), w, h, 0, w, job->nthreads);
-    const Planes3 half_b = deinterleave(input_pixels(job, b), w, h, 0, w, job->nthreads);
-    Planes3 half_variance =
-        deinterleave(input_pixels(job, variance), w, h, 0, w, job->nthreads);
-    for (int c = 0; c < 3; ++c) // of a half's mean: twice that of the whole
-        for (size_t i = 0; i < half_variance.size(); ++i)
-            half_variance.c[c][i] *= 2;
-    const Planes3 guide_direct =
-        deinterleave(input_pixels(job, kGuideDirect), w, h, 0, w, job->nthreads);
-    const Planes3 guide_indirect =
-        deinterleave(input_pixels(job, kGuideIndirect), w, h, 0, w, job->nthreads);
-    const std::vector<Planes3View> guides = {guide_direct.view(), guide_indirect.view()};
+    const size_t n = size_t(w) * h;
+    const InterleavedRGB half_a{input_pixels(job, a)}, half_b{input_pixels(job, b)};
+    // The variance of a half's mean: twice that of the whole's.
+    const InterleavedRGB half_variance{input_pixels(job, variance), 2.0f};
+    const std::vector<InterleavedRGB> guides = {{input_pixels(job, kGuideDirect)},
+                                                {input_pixels(job, kGuideIndirect)}};
 
-    const RegressionInputs inputs[2] = {
-        {half_a.view(), half_b.view(), half_variance.view(), guides},
-        {half_b.view(), half_a.view(), half_variance.view(), guides},
+    const RegressionSources inputs[2] = {
+        {half_a, half_b, half_variance, guides},
+        {half_b, half_a, half_variance, guides},
     };
     const std::vector<Tile> tiles = tiles_of(w, h);
     const int ntiles              = int(tiles.size());

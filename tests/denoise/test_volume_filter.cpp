@@ -590,15 +590,14 @@ TEST_CASE("the per-pixel window choice blends the two windows' results", "[volum
     CHECK(from_small < values / 20);
 }
 
-/// Planes of `w` x `h` random values in [lo, hi).
-gkf::Planes3 random_planes(int w, int h, std::mt19937& rng, float lo, float hi)
+/// `count` random values in [lo, hi).
+std::vector<float> random_values(size_t count, std::mt19937& rng, float lo, float hi)
 {
     std::uniform_real_distribution<float> value(lo, hi);
-    gkf::Planes3 planes(w, h, 0);
-    for (gkf::Plane& plane : planes.c)
-        for (size_t i = 0; i < planes.size(); ++i)
-            plane.data()[i] = value(rng);
-    return planes;
+    std::vector<float> values(count);
+    for (float& v : values)
+        v = value(rng);
+    return values;
 }
 
 TEST_CASE("nested windows in one pass give each window's own estimate, bit for bit",
@@ -610,12 +609,14 @@ TEST_CASE("nested windows in one pass give each window's own estimate, bit for b
     // offsets a pass takes together, and one smaller than the patch. The tile
     // lies inside the image, so the compact copy's edges are not the image's.
     const int w = 150, h = 90;
+    const size_t n = size_t(w) * h * 3;
     std::mt19937 rng(91);
-    const gkf::Planes3 a        = random_planes(w, h, rng, 0, 1),
-                       b        = random_planes(w, h, rng, 0, 1),
-                       variance = random_planes(w, h, rng, 0.01f, 0.1f),
-                       guide    = random_planes(w, h, rng, 0, 1);
-    const gkf::RegressionInputs in{a.view(), b.view(), variance.view(), {guide.view()}};
+    const std::vector<float> a        = random_values(n, rng, 0, 1),
+                             b        = random_values(n, rng, 0, 1),
+                             variance = random_values(n, rng, 0.01f, 0.1f),
+                             guide    = random_values(n, rng, 0, 1);
+    const gkf::RegressionSources in{
+        {a.data()}, {b.data()}, {variance.data(), 2.0f}, {{guide.data()}}};
     const gkf::Tile tile{10, 138, 40, 72};
     gkf::CrossRegressionSettings nested;
     nested.radii = {3, 4, 9};
