@@ -94,7 +94,7 @@ private:
 // window offset passes over them, and the patch's reach around a tile (3
 // pixels each side) costs 5-20 % more distances. Whole-width bands of 32 rows
 // were 1.2x slower per pixel at 800^2 than at 400^2. With the two windows'
-// sums (884 kB), tiles of 16 and 24 rows were no faster at 400^2.
+// sums (884 kB), tiles of 16 and 24 rows were not clearly faster at 400^2.
 constexpr int kTileRows = 32, kTileCols = 128;
 
 /// The tiles of a width x height image, row by row.
