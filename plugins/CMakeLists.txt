@@ -28,6 +28,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND NOT GK_ISA STREQUAL "native
         list(APPEND GK_PLUGIN_VARIANTS x86-64-v4)
     endif()
 endif()
+# tests/denoise checks code of the plugins' headers at the same levels.
+set(GK_PLUGIN_VARIANTS ${GK_PLUGIN_VARIANTS} PARENT_SCOPE)
 
 # One module file: no "lib" prefix, only the entry point exported.
 function(gk_add_filter_module target output_name march)

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <type_traits>
 #include <vector>
@@ -560,6 +561,7 @@ inline void cross_regression_tile_compact(const RegressionSources& in, int width
                                           const CrossRegressionSettings& s,
                                           const std::vector<Planes3*>& out)
 {
+    assert(!s.radii.empty() && std::is_sorted(s.radii.begin(), s.radii.end()));
     const int reach = s.largest_radius() + s.patch_radius;
     const int r0 = std::max(0, tile.y0 - reach), r1 = std::min(height, tile.y1 + reach);
     const int c0 = std::max(0, tile.x0 - reach), c1 = std::min(width, tile.x1 + reach);

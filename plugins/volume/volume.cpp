@@ -90,11 +90,12 @@ private:
 };
 
 // The work is split into tiles of 32 x 128 pixels: their sums (27 floats a
-// pixel and window, 442 kB for one window) stay in the L2 cache while every
-// window offset passes over them, and the patch's reach around a tile (3
-// pixels each side) costs 5-20 % more distances. Whole-width bands of 32 rows
-// were 1.2x slower per pixel at 800^2 than at 400^2. With the two windows'
-// sums (884 kB), tiles of 16 and 24 rows were not clearly faster at 400^2.
+// pixel and window, 442 kB for one window) stay in a 512 kB L2 cache while
+// every window offset passes over them, and the patch's reach around a tile
+// (3 pixels each side) costs 5-20 % more distances. Whole-width bands of 32
+// rows were 1.2x slower per pixel at 800^2 than at 400^2. The two windows'
+// sums (884 kB) do not fit, but tiles of 16 and 24 rows, whose sums would,
+// were not clearly faster at 400^2.
 constexpr int kTileRows = 32, kTileCols = 128;
 
 /// The tiles of a width x height image, row by row.

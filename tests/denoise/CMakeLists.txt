@@ -28,7 +28,8 @@ gk_add_test_plugin(overcounted GKD_FILTER_API_VERSION out_of_tree_plugin.c
                    TEST_PLUGIN_OVERCOUNTED)
 
 add_executable(test_denoise_filters test_plugin_host.cpp test_filters.cpp
-                                    test_volume_filter.cpp test_parallel_chunks.cpp
+                                    test_volume_filter.cpp nested_windows.cpp
+                                    test_parallel_chunks.cpp
                                     $<TARGET_OBJECTS:gk_catch_main>)
 target_link_libraries(test_denoise_filters PRIVATE gk_denoise_plugins Catch2::Catch2)
 # plugins/common: how a plugin reads a job's region and splits its loops.
@@ -38,3 +39,29 @@ target_compile_definitions(test_denoise_filters PRIVATE
     GK_TEST_OUT_OF_TREE_PLUGIN_DIR="${GK_TEST_PLUGIN_DIR}")
 add_dependencies(test_denoise_filters gk_filter_plugins gk_test_plugins)
 add_test(NAME denoise_filters COMMAND test_denoise_filters)
+
+# The volume filter's nested windows (nested_windows.h) at each ISA the
+# plugins are built for, where the vector and scalar updates are fused
+# multiply-adds: an executable per level, so that its vector code stays out
+# of the baseline tests (plugins/CMakeLists.txt says why), skipped on a CPU
+# without the level.
+foreach(isa ${GK_PLUGIN_VARIANTS})
+    string(REPLACE "x86-64-" "" level ${isa})
+    add_library(gk_nested_windows_${level} OBJECT nested_windows.cpp)
+    target_compile_options(gk_nested_windows_${level} PRIVATE -march=${isa})
+    if(isa STREQUAL "x86-64-v4") # as for the plugins (GCC bug 105593)
+        target_compile_options(gk_nested_windows_${level} PRIVATE
+                               -Wno-uninitialized -Wno-maybe-uninitialized)
+    endif()
+    target_include_directories(gk_nested_windows_${level} PRIVATE
+                               ${PROJECT_SOURCE_DIR}/plugins ${PROJECT_SOURCE_DIR}/include)
+    target_link_libraries(gk_nested_windows_${level} PRIVATE
+                          OpenImageIO::OpenImageIO_Util)
+    add_executable(test_nested_windows_${level} nested_windows_main.cpp
+                                                $<TARGET_OBJECTS:gk_nested_windows_${level}>)
+    target_compile_definitions(test_nested_windows_${level} PRIVATE GK_TEST_ISA="${isa}")
+    target_link_libraries(test_nested_windows_${level} PRIVATE
+                          OpenImageIO::OpenImageIO_Util)
+    add_test(NAME nested_windows_${level} COMMAND test_nested_windows_${level})
+    set_tests_properties(nested_windows_${level} PROPERTIES SKIP_RETURN_CODE 77)
+endforeach()

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "filter_test_support.h"
-#include "volume/cross_regression.h"
+#include "nested_windows.h"
 
 using namespace gk;
 using namespace gk::test;
@@ -590,53 +590,12 @@ TEST_CASE("the per-pixel window choice blends the two windows' results", "[volum
     CHECK(from_small < values / 20);
 }
 
-/// `count` random values in [lo, hi).
-std::vector<float> random_values(size_t count, std::mt19937& rng, float lo, float hi)
-{
-    std::uniform_real_distribution<float> value(lo, hi);
-    std::vector<float> values(count);
-    for (float& v : values)
-        v = value(rng);
-    return values;
-}
-
 TEST_CASE("nested windows in one pass give each window's own estimate, bit for bit",
           "[volume]")
 {
-    // One pass over the largest window's offsets serves the smaller ones
-    // (cross_regression_tile): each must get exactly what a pass of its own
-    // gives. Radii 3, 4 and 9: windows whose edges fall inside the groups of
-    // offsets a pass takes together, and one smaller than the patch. The tile
-    // lies inside the image, so the compact copy's edges are not the image's.
-    const int w = 150, h = 90;
-    const size_t n = size_t(w) * h * 3;
-    std::mt19937 rng(91);
-    const std::vector<float> a        = random_values(n, rng, 0, 1),
-                             b        = random_values(n, rng, 0, 1),
-                             variance = random_values(n, rng, 0.01f, 0.1f),
-                             guide    = random_values(n, rng, 0, 1);
-    const gkf::RegressionSources in{
-        {a.data()}, {b.data()}, {variance.data(), 2.0f}, {{guide.data()}}};
-    const gkf::Tile tile{10, 138, 40, 72};
-    gkf::CrossRegressionSettings nested;
-    nested.radii = {3, 4, 9};
-    std::vector<gkf::Planes3> together;
-    for (size_t i = 0; i < nested.radii.size(); ++i)
-        together.emplace_back(w, h, 0);
-    gkf::cross_regression_tile_compact(in, w, h, tile, nested,
-                                       {&together[0], &together[1], &together[2]});
-    for (size_t i = 0; i < nested.radii.size(); ++i) {
-        gkf::CrossRegressionSettings alone = nested;
-        alone.radii                        = {nested.radii[i]};
-        gkf::Planes3 apart(w, h, 0);
-        gkf::cross_regression_tile_compact(in, w, h, tile, alone, {&apart});
-        INFO("radius " << alone.radii[0]);
-        for (int c = 0; c < 3; ++c)
-            for (int y = tile.y0; y < tile.y1; ++y)
-                for (int x = tile.x0; x < tile.x1; ++x)
-                    REQUIRE(together[i].c[c].data()[apart.index(x, y)] ==
-                            apart.c[c].data()[apart.index(x, y)]);
-    }
+    // At this file's ISA; test_nested_windows_v3 and _v4 run the same check
+    // where the vector and scalar updates are fused multiply-adds.
+    CHECK(nested_window_mismatches() == 0);
 }
 
 TEST_CASE("the volume filter reports progress and stops when the host asks", "[volume]")
