@@ -73,6 +73,7 @@ class FrameTimes:
                       * 100).astype(np.float32)
         opencv_seconds(self.image)  # warm-up
         self.step, self.kernel, self.whole, self.baseline, self.stages = [], [], [], [], {}
+        self.load = []  # the 1-minute load average after each rep
 
     def ns_per_pixel(self):
         return 1e9 * statistics.median(self.step) / (self.width * self.height)
@@ -97,6 +98,7 @@ def time_once(args, times, rep):
     if args.whole_frame:
         times.whole.append(denoise_step_seconds(args.gkdenoise, times.frame, args.filter,
                                                 args.threads, whole_frame=True)[0])
+    times.load.append(os.getloadavg()[0])
 
 
 def runs(values):
@@ -106,7 +108,7 @@ def runs(values):
 def report(args, t):
     s, k = statistics.median(t.step), statistics.median(t.kernel)
     print(f"{t.frame}: {t.width}x{t.height}, {args.threads} threads, {args.reps} "
-          f"alternating runs, load {os.getloadavg()[0]:.1f}")
+          f"alternating runs, load {min(t.load):.1f}-{max(t.load):.1f}")
     print(f"--denoise:filter={args.filter} step: median {s:.3f} s (runs {runs(t.step)})")
     print(f"cv2.bilateralFilter d=13: median {k:.3f} s (runs {runs(t.kernel)})")
     print(f"ratio step / kernel: {s / k:.2f}; {t.ns_per_pixel():.0f} ns a pixel")
@@ -125,7 +127,8 @@ def report(args, t):
 
 
 def report_flatness(frames):
-    """Issue 12's per-pixel target, from the medians of the same runs."""
+    """Issue 12's per-pixel target, from the medians of the same runs, over
+    every frame given (so give it frames of the same framing to compare)."""
     per_pixel = [t.ns_per_pixel() for t in frames]
     kernel = [1e9 * statistics.median(t.kernel) / (t.width * t.height) for t in frames]
     print("per pixel, step: " + ", ".join(
@@ -156,7 +159,10 @@ def main():
     cv2.setNumThreads(args.threads)
     frames = [FrameTimes(frame) for frame in args.frames]
     for rep in range(args.reps):
-        for times in frames:
+        # Each rep starts with another frame, so that none always runs right
+        # after the largest one (whose heap and page cache it may find).
+        first = rep % len(frames)
+        for times in frames[first:] + frames[:first]:
             time_once(args, times, rep)
     for times in frames:
         report(args, times)
