@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """The whole --denoise step of gkdenoise's volume and gradient filters against
 Intel Open Image Denoise (pyoidn, hdr, beauty) on the same gkrender image, in
-one run, alternating, and the time gkrender spends on its guide layers.
+one run, alternating, and the time gkrender spends on its guide layers. The
+step is timed without its reading of the EXR file (gkdenoise --runstats
+reports that part), as OIDN is timed on pixels already in memory.
 
     .venv-paper/bin/python bench/denoise/bench_denoisers.py [--res 400x400] [--reps 5]
 
@@ -31,9 +33,12 @@ def run(cmd):
 
 
 def denoise_seconds(exr, filt, threads, gkdenoise=BIN / "gkdenoise"):
+    """The --denoise step less its reading of the EXR file: OIDN is timed on
+    pixels already in memory."""
     out = run([gkdenoise, "-q", "--runstats", "--threads", str(threads), exr,
                "--denoise:filter=" + filt])
-    return float(re.search(r"--denoise took ([0-9.]+)s", out).group(1))
+    step = re.search(r"--denoise took ([0-9.]+)s(?: \(reading its input ([0-9.]+)s\))?", out)
+    return float(step.group(1)) - float(step.group(2) or 0)
 
 
 def render_seconds(exr, res, spp, guides, threads):

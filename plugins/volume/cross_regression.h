@@ -23,6 +23,7 @@
 #include <cassert>
 #include <cmath>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "common/window_filter.h"
@@ -60,9 +61,10 @@ constexpr int num_sums(int guides)
     return m * (m + 1) / 2 + m;
 }
 
-/// Solves the (m x m) symmetric system in double with partial pivoting and
-/// returns the intercept.
-inline float solve_intercept(const float* sums, int guides, float ridge)
+/// Solves the (m x m) symmetric system in double with partial pivoting:
+/// beta[0] the intercept, beta[j] the slope on guide j. All zero where the
+/// system is singular.
+inline void solve_coefficients(const float* sums, int guides, float ridge, double* beta)
 {
     const int m = guides + 1;
     double a[kMaxTerms][kMaxTerms + 1];
@@ -79,21 +81,22 @@ inline float solve_intercept(const float* sums, int guides, float ridge)
         for (int r = col + 1; r < m; ++r)
             if (std::abs(a[r][col]) > std::abs(a[pivot][col])) pivot = r;
         std::swap(a[col], a[pivot]);
-        if (std::abs(a[col][col]) < 1e-300) return 0;
+        if (std::abs(a[col][col]) < 1e-300) {
+            std::fill_n(beta, m, 0.0);
+            return;
+        }
         for (int r = col + 1; r < m; ++r) {
             const double f = a[r][col] / a[col][col];
             for (int c = col; c <= m; ++c)
                 a[r][c] -= f * a[col][c];
         }
     }
-    double x[kMaxTerms];
     for (int i = m - 1; i >= 0; --i) {
         double v = a[i][m];
         for (int j = i + 1; j < m; ++j)
-            v -= a[i][j] * x[j];
-        x[i] = v / a[i][i];
+            v -= a[i][j] * beta[j];
+        beta[i] = v / a[i][i];
     }
-    return float(x[0]);
 }
 
 /// Box mean over (2f+1) along a row of `n`, clipped at the ends. `in` has f
@@ -116,6 +119,14 @@ inline void box_row(const float* __restrict in, int n, int f,
 /// A rectangle of output pixels: rows [y0, y1), columns [x0, x1).
 struct Tile {
     int x0, x1, y0, y1;
+};
+
+/// Where one window's fit goes, per pixel and channel: its intercept (the
+/// estimate at the pixel) and, unless `slopes` is empty, its slope on each
+/// guide (the local linear model, to apply it at other pixels).
+struct WindowFit {
+    Planes3* intercept = nullptr;
+    std::vector<Planes3*> slopes;
 };
 
 /// The per-pixel distance of the pixels [xa, xb) of row y to their neighbours
@@ -201,7 +212,8 @@ inline void accumulate_row(const RegressionInputs& in, int width, int y, int dx,
         const float* __restrict yq = in.target.c[c] + q0;
         const float* __restrict w  = weight + (x_lo - x0);
         float* __restrict acc      = row_sums + size_t(c) * nsums * stride + (x_lo - x0);
-        // Entry order as solve_intercept reads it: (0,0), (0,1).., (1,1).., then x_i y.
+        // Entry order as solve_coefficients reads it: (0,0), (0,1).., (1,1).., then x_i
+        // y.
         int e = 0;
         for (int a = 0; a <= guides; ++a)
             for (int b = a; b <= guides; ++b, ++e) {
@@ -416,8 +428,8 @@ inline void accumulate_in_window(const RegressionInputs& in, int width, int y, i
                        weights + (first - dx0), row_sums, scratch);
 }
 
-/// out[i](p) for the pixels of `tile`: the regression estimate over the
-/// window of s.radii[i]. Each `out` is planar RGB of the whole image. A
+/// out[i] for the pixels of `tile`: the regression fit over the window of
+/// s.radii[i]. Each of its planes is planar RGB of the whole image. A
 /// tile's sums are rows x columns x 27 floats a window, which is what has to
 /// stay in cache while every offset of the window passes over them.
 ///
@@ -428,7 +440,7 @@ inline void accumulate_in_window(const RegressionInputs& in, int width, int y, i
 /// its estimate is the same, bit for bit.
 inline void cross_regression_tile(const RegressionInputs& in, int width, int height,
                                   const Tile& tile, const CrossRegressionSettings& s,
-                                  const std::vector<Planes3*>& out)
+                                  const std::vector<WindowFit>& out)
 {
     using namespace detail;
     const int r = s.largest_radius(), f = s.patch_radius;
@@ -504,6 +516,7 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
             }
         }
     float entries[num_sums(kMaxGuides)];
+    double beta[kMaxTerms];
     for (size_t i = 0; i < windows; ++i)
         for (int y = tile.y0; y < tile.y1; ++y)
             for (int c = 0; c < 3; ++c) {
@@ -512,8 +525,11 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
                 for (int x = 0; x < cols; ++x) {
                     for (int e = 0; e < nsums; ++e)
                         entries[e] = channel_sums[size_t(e) * stride + size_t(x)];
-                    out[i]->c[c][size_t(y) * width + size_t(tile.x0 + x)] =
-                        solve_intercept(entries, guides, s.ridge);
+                    solve_coefficients(entries, guides, s.ridge, beta);
+                    const size_t at            = size_t(y) * width + size_t(tile.x0 + x);
+                    out[i].intercept->c[c][at] = float(beta[0]);
+                    for (size_t j = 0; j < out[i].slopes.size(); ++j)
+                        out[i].slopes[j]->c[c][at] = float(beta[j + 1]);
                 }
             }
 }
@@ -559,7 +575,7 @@ inline Planes3View copy_region(const InterleavedRGB& in, int width, int r0, int 
 inline void cross_regression_tile_compact(const RegressionSources& in, int width,
                                           int height, const Tile& tile,
                                           const CrossRegressionSettings& s,
-                                          const std::vector<Planes3*>& out)
+                                          const std::vector<WindowFit>& out)
 {
     assert(!s.radii.empty() && std::is_sorted(s.radii.begin(), s.radii.end()));
     const int reach = s.largest_radius() + s.patch_radius;
@@ -575,20 +591,29 @@ inline void cross_regression_tile_compact(const RegressionSources& in, int width
     for (size_t j = 0; j < in.guides.size(); ++j)
         local.guides.push_back(
             copy_region(in.guides[j], width, r0, r1, c0, c1, storage[3 + j]));
-    std::vector<Planes3> local_out;
-    std::vector<Planes3*> local_views;
-    for (size_t i = 0; i < out.size(); ++i)
-        local_out.emplace_back(w, h, 0);
-    for (Planes3& planes : local_out)
-        local_views.push_back(&planes);
+    // Local planes for every plane of `out`, in the same shape: (to, from) pairs.
+    std::vector<Planes3> local_planes;
+    local_planes.reserve(out.size() * (1 + detail::kMaxGuides));
+    std::vector<std::pair<Planes3*, const Planes3*>> copies;
+    auto local_of = [&](Planes3* whole) {
+        local_planes.emplace_back(w, h, 0);
+        copies.emplace_back(whole, &local_planes.back());
+        return &local_planes.back();
+    };
+    std::vector<WindowFit> local_out;
+    for (const WindowFit& fit : out) {
+        WindowFit local_fit{local_of(fit.intercept), {}};
+        for (Planes3* slope : fit.slopes)
+            local_fit.slopes.push_back(local_of(slope));
+        local_out.push_back(std::move(local_fit));
+    }
     const Tile local_tile{tile.x0 - c0, tile.x1 - c0, tile.y0 - r0, tile.y1 - r0};
-    cross_regression_tile(local, w, h, local_tile, s, local_views);
-    for (size_t i = 0; i < out.size(); ++i)
+    cross_regression_tile(local, w, h, local_tile, s, local_out);
+    for (const auto& [whole, part] : copies)
         for (int c = 0; c < 3; ++c)
             for (int y = tile.y0; y < tile.y1; ++y)
-                std::copy_n(&local_out[i].c[c][size_t(y - r0) * w + size_t(tile.x0 - c0)],
-                            tile.x1 - tile.x0,
-                            &out[i]->c[c][size_t(y) * width + tile.x0]);
+                std::copy_n(part->c[c].data() + size_t(y - r0) * w + size_t(tile.x0 - c0),
+                            tile.x1 - tile.x0, &whole->c[c][size_t(y) * width + tile.x0]);
 }
 
 } // namespace gkf

@@ -8,21 +8,26 @@
 
 #include "common/plugin_job.h"
 #include "cross_regression.h"
+#include "reduced_resolution.h"
 
 namespace {
 
 using namespace gkf;
 
-enum Param { kRadius, kSelect };
+enum Param { kRadius, kSelect, kScale };
 
 constexpr gkd_param_desc kParams[] = {
     param("radius", GKD_PARAM_INT, 10.0, 1.0, 32.0, false,
-          "half-width n of the larger window: (2n+1)x(2n+1) pixels"),
+          "half-width n of the larger window: (2n+1)x(2n+1) full-resolution pixels"),
     param("select", GKD_PARAM_INT, 1.0, 0.0, 1.0, false,
           "1: choose per pixel between windows of n and 3n/5; 0: n only"),
+    param("scale", GKD_PARAM_INT, 2.0, 1.0, 2.0, false,
+          "2: fit on the image reduced 2x2 and apply the fitted linear model at "
+          "full resolution (1/16 of the work); 1: fit at full resolution"),
 };
 static_assert(param_at(kParams, kRadius, "radius"));
 static_assert(param_at(kParams, kSelect, "select"));
+static_assert(param_at(kParams, kScale, "scale"));
 
 // Inputs, in this order.
 enum Input {
@@ -43,6 +48,14 @@ constexpr gkd_layer_desc kInputs[] = {
 enum Output { kDirect, kIndirect };
 constexpr gkd_layer_desc kOutputs[] = {layer("direct", 3), layer("indirect", 3)};
 
+/// The layers of one light.
+struct LightIO {
+    Input a, b, variance;
+    Output out;
+};
+constexpr LightIO kLights[] = {{kDirectA, kDirectB, kDirectVariance, kDirect},
+                               {kIndirectA, kIndirectB, kIndirectVariance, kIndirect}};
+
 const char kHelp[] =
     "Denoises the direct and the indirect light separately and returns both;\n"
     "the beauty is their sum. For each, and for each of its two half buffers\n"
@@ -58,6 +71,10 @@ const char kHelp[] =
     "the one with the lower estimated error is kept: the error of A's estimate\n"
     "is measured against B's values less B's variance (and the other way\n"
     "round), averaged over 25x25 pixels; the choice is smoothed over 13x13.\n"
+    "With scale=2 (the default) all of this runs on the layers averaged over\n"
+    "2x2 pixels, with windows of n/2, and the fit's local linear model\n"
+    "(offset + slopes x guides) is interpolated to full resolution and applied\n"
+    "to the full-resolution guides (the fast guided filter of He and Sun 2015).\n"
     "There is nothing to tune: the bandwidth is in units of the measured\n"
     "variance. The guides come from gkrender (docs/aovs.md).\n"
     "Border: windows and patches are clipped to the image and the fit uses\n"
@@ -111,9 +128,14 @@ std::vector<Tile> tiles_of(int width, int height)
 // The error estimate of one pixel is noise with a little bias in it: it is
 // averaged over 25x25 pixels before the choice, and the choice over 13x13.
 // (Measured on Cloud and Smoke, 160^2: 9x9 and 5x5 chose worse on Cloud at
-// 16 spp than a fixed window.)
-constexpr int kErrorRadius  = 12;
-constexpr int kChoiceRadius = 6;
+// 16 spp than a fixed window.) At half resolution the choice is smoothed over
+// 7x7 reduced pixels, about the same extent; the error keeps 25x25 of them
+// (13x13, the same extent, chose worse: Cloud 16 spp E 0.333 against 0.325).
+struct ChoiceRadii {
+    int error, choice;
+};
+constexpr ChoiceRadii kFullResolutionChoice{12, 6};
+constexpr ChoiceRadii kHalfResolutionChoice{12, 3};
 
 /// Box mean of radius r along `lines` lines of `length` values each: value i
 /// of line l is at l * across + i * along. Clipped at the ends of a line.
@@ -139,120 +161,224 @@ std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
     return out;
 }
 
+/// One light's layers at the resolution its fit runs at.
+struct LightLayers {
+    int width = 0, height = 0;
+    InterleavedRGB half_a, half_b, half_variance; // the variance of a half's mean
+    std::vector<InterleavedRGB> guides;
+    size_t pixels() const { return size_t(width) * size_t(height); }
+};
+
+/// One candidate window's fits of both halves: per half the intercepts (the
+/// estimates) and, if asked for, the slopes on each guide.
+struct CandidateFits {
+    std::array<Planes3, 2> intercept;
+    std::array<std::vector<Planes3>, 2> slope;
+};
+
 /// Dual-buffer error estimate of one candidate's two half estimates: A's
 /// estimate against B's values and B's against A's, less the halves' own
 /// variance (an estimate independent of a half's noise), summed over channels.
-std::vector<float> estimated_error(const std::array<Planes3, 2>& estimate,
-                                   const InterleavedRGB& half_a,
-                                   const InterleavedRGB& half_b,
-                                   const InterleavedRGB& half_variance)
+std::vector<float> estimated_error(const CandidateFits& fit, const LightLayers& in,
+                                   int radius)
 {
-    const Planes3 &of_a = estimate[0], &of_b = estimate[1];
-    std::vector<float> e(of_a.size());
+    const Planes3 &of_a = fit.intercept[0], &of_b = fit.intercept[1];
+    std::vector<float> e(in.pixels());
     for (size_t i = 0; i < e.size(); ++i) {
         float sum = 0;
         for (int c = 0; c < 3; ++c) {
-            const float da = of_a.c[c][i] - half_b.at(i, c);
-            const float db = of_b.c[c][i] - half_a.at(i, c);
-            sum += 0.5f * (da * da + db * db) - half_variance.at(i, c);
+            const float da = of_a.c[c][i] - in.half_b.at(i, c);
+            const float db = of_b.c[c][i] - in.half_a.at(i, c);
+            sum += 0.5f * (da * da + db * db) - in.half_variance.at(i, c);
         }
         e[i] = sum;
     }
-    return box_blur(e, of_a.width, of_a.height, kErrorRadius);
+    return box_blur(e, in.width, in.height, radius);
 }
 
-/// Per pixel, the fraction of its neighbourhood where the larger window's
-/// estimated error is the lower one.
-std::vector<float> choose_larger(const std::array<Planes3, 2>& small,
-                                 const std::array<Planes3, 2>& large,
-                                 const InterleavedRGB& half_a,
-                                 const InterleavedRGB& half_b,
-                                 const InterleavedRGB& half_variance)
+/// Per pixel, the weight of the larger of two candidates: the fraction of
+/// its neighbourhood where the larger's estimated error is the lower one.
+/// 0 everywhere with one candidate.
+std::vector<float> larger_weight(const std::vector<CandidateFits>& fits,
+                                 const LightLayers& in, ChoiceRadii radii)
 {
-    const std::vector<float> small_error =
-        estimated_error(small, half_a, half_b, half_variance);
-    const std::vector<float> large_error =
-        estimated_error(large, half_a, half_b, half_variance);
+    if (fits.size() != 2) return std::vector<float>(in.pixels(), 0.0f);
+    const std::vector<float> small_error = estimated_error(fits[0], in, radii.error);
+    const std::vector<float> large_error = estimated_error(fits[1], in, radii.error);
     std::vector<float> larger(small_error.size());
     for (size_t i = 0; i < larger.size(); ++i)
         larger[i] = large_error[i] < small_error[i] ? 1.0f : 0.0f;
-    return box_blur(larger, small[0].width, small[0].height, kChoiceRadius);
+    return box_blur(larger, in.width, in.height, radii.choice);
 }
 
-/// Filters one light layer: both halves, each weighted by the other, for
-/// each candidate radius in `settings` (one, or the smaller and the larger);
-/// per pixel the one with the lower estimated error is kept, blended over the
-/// choice's neighbourhood.
-bool filter_light(const gkd_filter_job* job, Input a, Input b, Input variance, float* out,
-                  const CrossRegressionSettings& settings, Progress& progress)
+/// Fits both halves, each weighted by the other, for each window radius in
+/// `settings` (one pass serves them all), with the slopes if `with_slopes`.
+/// Empty if the host asked to stop.
+std::vector<CandidateFits> fit_candidates(const LightLayers& in,
+                                          const CrossRegressionSettings& settings,
+                                          bool with_slopes, int nthreads,
+                                          Progress& progress)
 {
-    const int w = job->width, h = job->height;
-    const size_t n = size_t(w) * h;
-    const InterleavedRGB half_a{input_pixels(job, a)}, half_b{input_pixels(job, b)};
-    // The variance of a half's mean: twice that of the whole's.
-    const InterleavedRGB half_variance{input_pixels(job, variance), 2.0f};
-    const std::vector<InterleavedRGB> guides = {{input_pixels(job, kGuideDirect)},
-                                                {input_pixels(job, kGuideIndirect)}};
-
-    const RegressionSources inputs[2] = {
-        {half_a, half_b, half_variance, guides},
-        {half_b, half_a, half_variance, guides},
+    const int w = in.width, h = in.height;
+    const RegressionSources sources[2] = {
+        {in.half_a, in.half_b, in.half_variance, in.guides},
+        {in.half_b, in.half_a, in.half_variance, in.guides},
     };
+    std::vector<CandidateFits> fits(settings.radii.size());
+    std::array<std::vector<WindowFit>, 2> outputs; // per half, one per candidate
+    for (CandidateFits& fit : fits)
+        for (size_t half = 0; half < 2; ++half) {
+            fit.intercept[half] = Planes3(w, h, 0);
+            for (size_t j = 0; with_slopes && j < in.guides.size(); ++j)
+                fit.slope[half].emplace_back(w, h, 0);
+            WindowFit out{&fit.intercept[half], {}};
+            for (Planes3& slope : fit.slope[half])
+                out.slopes.push_back(&slope);
+            outputs[half].push_back(std::move(out));
+        }
     const std::vector<Tile> tiles = tiles_of(w, h);
     const int ntiles              = int(tiles.size());
-    const size_t ncand            = settings.radii.size();
-    std::vector<std::array<Planes3, 2>> estimate(ncand);
-    for (auto& e : estimate)
-        e = {Planes3(w, h, 0), Planes3(w, h, 0)};
-    // Per half, each candidate's estimate (one pass serves them all).
-    std::array<std::vector<Planes3*>, 2> half_estimates;
-    for (int half = 0; half < 2; ++half)
-        for (auto& e : estimate)
-            half_estimates[size_t(half)].push_back(&e[size_t(half)]);
     for_each_index(
-        2 * ntiles, job->nthreads,
+        2 * ntiles, nthreads,
         [&](int task) {
             if (progress.stopped()) return;
-            const int half = task / ntiles;
-            cross_regression_tile_compact(inputs[half], w, h,
+            const size_t half = size_t(task / ntiles);
+            cross_regression_tile_compact(sources[half], w, h,
                                           tiles[size_t(task % ntiles)], settings,
-                                          half_estimates[size_t(half)]);
+                                          outputs[half]);
             progress.advance();
         },
         1);
-    if (progress.stopped()) return false;
-    const std::vector<float> larger =
-        ncand == 2
-            ? choose_larger(estimate[0], estimate[1], half_a, half_b, half_variance)
-            : std::vector<float>(n, 0.0f);
-    const std::array<Planes3, 2>& e0 = estimate.front();
-    const std::array<Planes3, 2>& e1 = estimate.back();
-    for (size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) {
-            const float small_value = 0.5f * (e0[0].c[c][i] + e0[1].c[c][i]);
-            const float large_value = 0.5f * (e1[0].c[c][i] + e1[1].c[c][i]);
-            out[3 * i + c] = small_value + larger[i] * (large_value - small_value);
+    if (progress.stopped()) fits.clear();
+    return fits;
+}
+
+/// Per pixel, the mean of the two halves' planes of each candidate, blended
+/// from the smaller candidate's to the larger's by `larger`. `plane_of(fit,
+/// half)` picks the plane.
+template <class PlaneOf>
+Planes3 blend_candidates(const std::vector<CandidateFits>& fits,
+                         const std::vector<float>& larger, const LightLayers& in,
+                         const PlaneOf& plane_of)
+{
+    Planes3 out(in.width, in.height, 0);
+    const CandidateFits &small = fits.front(), &large = fits.back();
+    for (int c = 0; c < 3; ++c)
+        for (size_t i = 0; i < in.pixels(); ++i) {
+            const float small_value =
+                0.5f * (plane_of(small, 0).c[c][i] + plane_of(small, 1).c[c][i]);
+            const float large_value =
+                0.5f * (plane_of(large, 0).c[c][i] + plane_of(large, 1).c[c][i]);
+            out.c[c][i] = small_value + larger[i] * (large_value - small_value);
         }
+    return out;
+}
+
+/// Filters one light at full resolution into `out` (interleaved RGB): the
+/// blended estimates themselves.
+bool filter_full_resolution(const LightLayers& in,
+                            const CrossRegressionSettings& settings, int nthreads,
+                            Progress& progress, float* out)
+{
+    const std::vector<CandidateFits> fits =
+        fit_candidates(in, settings, false, nthreads, progress);
+    if (fits.empty()) return false;
+    const Planes3 estimate =
+        blend_candidates(fits, larger_weight(fits, in, kFullResolutionChoice), in,
+                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
+                             return fit.intercept[half];
+                         });
+    for (size_t i = 0; i < in.pixels(); ++i)
+        for (int c = 0; c < 3; ++c)
+            out[3 * i + size_t(c)] = estimate.c[c][i];
     return true;
+}
+
+/// Filters one light on its 2x2 reduction (`in`, and `reduced_guides` for
+/// its guides): the blended local linear model, applied at each pixel of the
+/// width x height image to `guides` there, into `out` (interleaved RGB).
+bool filter_half_resolution(const LightLayers& in,
+                            const CrossRegressionSettings& settings,
+                            const std::vector<InterleavedRGB>& guides, int width,
+                            int height, int nthreads, Progress& progress, float* out)
+{
+    const std::vector<CandidateFits> fits =
+        fit_candidates(in, settings, true, nthreads, progress);
+    if (fits.empty()) return false;
+    const std::vector<float> larger = larger_weight(fits, in, kHalfResolutionChoice);
+    Planes3 intercept               = blend_candidates(
+                      fits, larger, in, [](const CandidateFits& fit, size_t half) -> const Planes3& {
+            return fit.intercept[half];
+        });
+    std::vector<Planes3> slope;
+    for (size_t j = 0; j < in.guides.size(); ++j)
+        slope.push_back(blend_candidates(
+            fits, larger, in,
+            [j](const CandidateFits& fit, size_t half) -> const Planes3& {
+                return fit.slope[half][j];
+            }));
+    const LinearModel model =
+        model_of_fit(std::move(intercept), std::move(slope), in.guides);
+    apply_linear_model(model, guides, width, height, nthreads, out);
+    return true;
+}
+
+/// The fit's window radii at the fit's resolution, smaller first (the blend
+/// weight goes from the small to the large).
+CrossRegressionSettings settings_of(const gkd_filter_job* job, int scale)
+{
+    CrossRegressionSettings settings;
+    const int radius = std::max(1, int(job->params[kRadius]) / scale);
+    settings.radii   = {radius};
+    const int small  = std::max(1, (3 * radius + 2) / 5);
+    if (job->params[kSelect] != 0 && small < radius)
+        settings.radii.insert(settings.radii.begin(), small);
+    return settings;
 }
 
 int run(const gkd_filter_job* job)
 {
     try {
-        CrossRegressionSettings settings;
-        const int radius = int(job->params[kRadius]);
-        // Smaller first: the blend weight t goes from the small to the large.
-        settings.radii  = {radius};
-        const int small = std::max(1, (3 * radius + 2) / 5);
-        if (job->params[kSelect] != 0 && small < radius)
-            settings.radii.insert(settings.radii.begin(), small);
-        const int ntiles = int(tiles_of(job->width, job->height).size());
+        const int w = job->width, h = job->height, scale = int(job->params[kScale]);
+        const CrossRegressionSettings settings   = settings_of(job, scale);
+        const std::vector<InterleavedRGB> guides = {{input_pixels(job, kGuideDirect)},
+                                                    {input_pixels(job, kGuideIndirect)}};
+        // The images the fits run on: the job's own, or their 2x2 reductions.
+        const int fit_width  = scale == 2 ? (w + 1) / 2 : w;
+        const int fit_height = scale == 2 ? (h + 1) / 2 : h;
+        std::vector<RGBImage> reduced_guides;
+        std::vector<InterleavedRGB> fit_guides = guides;
+        if (scale == 2) {
+            fit_guides.clear();
+            for (const InterleavedRGB& guide : guides)
+                reduced_guides.push_back(reduce_2x2(guide, w, h, false));
+            for (const RGBImage& guide : reduced_guides)
+                fit_guides.push_back(guide.view());
+        }
+        const int ntiles = int(tiles_of(fit_width, fit_height).size());
         Progress progress(job, 2 * 2 * ntiles);
-        if (!filter_light(job, kDirectA, kDirectB, kDirectVariance,
-                          output_pixels(job, kDirect), settings, progress) ||
-            !filter_light(job, kIndirectA, kIndirectB, kIndirectVariance,
-                          output_pixels(job, kIndirect), settings, progress))
-            return GKD_RUN_CANCELLED;
+        for (const LightIO& light : kLights) {
+            const InterleavedRGB a{input_pixels(job, light.a)},
+                b{input_pixels(job, light.b)};
+            // The variance of a half's mean: twice that of the whole's.
+            const InterleavedRGB half_variance{input_pixels(job, light.variance), 2.0f};
+            float* out = output_pixels(job, light.out);
+            bool done  = false;
+            if (scale == 2) {
+                const RGBImage ra = reduce_2x2(a, w, h, false),
+                               rb = reduce_2x2(b, w, h, false),
+                               rv = reduce_2x2(half_variance, w, h, true);
+                const LightLayers layers{fit_width, fit_height, ra.view(),
+                                         rb.view(), rv.view(),  fit_guides};
+                done = filter_half_resolution(layers, settings, guides, w, h,
+                                              job->nthreads, progress, out);
+            } else {
+                const LightLayers layers{w, h, a, b, half_variance, guides};
+                done = filter_full_resolution(layers, settings, job->nthreads, progress,
+                                              out);
+            }
+            if (!done) return GKD_RUN_CANCELLED;
+        }
         return GKD_RUN_OK;
     } catch (const std::exception& e) {
         return fail(job, "volume: %s", e.what());

@@ -44,29 +44,40 @@ size_t nested_window_mismatches()
     const gkf::Tile tile{16, 144, 40, 72};
     gkf::CrossRegressionSettings nested;
     nested.radii = {2, 4, 9};
+    // Per window its intercept and its two slopes (kPlanes planes).
+    constexpr size_t kPlanes = 3;
+    auto fits_of             = [&](std::vector<gkf::Planes3>& planes, size_t windows) {
+        for (size_t i = 0; i < windows * kPlanes; ++i)
+            planes.emplace_back(w, h, 0);
+        std::vector<gkf::WindowFit> fits;
+        for (size_t i = 0; i < windows; ++i)
+            fits.push_back({&planes[i * kPlanes],
+                            {&planes[i * kPlanes + 1], &planes[i * kPlanes + 2]}});
+        return fits;
+    };
     std::vector<gkf::Planes3> together;
-    for (size_t i = 0; i < nested.radii.size(); ++i)
-        together.emplace_back(w, h, 0);
     gkf::cross_regression_tile_compact(in, w, h, tile, nested,
-                                       {&together[0], &together[1], &together[2]});
+                                       fits_of(together, nested.radii.size()));
     size_t mismatches = 0;
     for (size_t i = 0; i < nested.radii.size(); ++i) {
         gkf::CrossRegressionSettings alone = nested;
         alone.radii                        = {nested.radii[i]};
-        gkf::Planes3 apart(w, h, 0);
-        gkf::cross_regression_tile_compact(in, w, h, tile, alone, {&apart});
-        for (int c = 0; c < 3; ++c)
-            for (int y = tile.y0; y < tile.y1; ++y)
-                for (int x = tile.x0; x < tile.x1; ++x) {
-                    const float one = together[i].c[c].data()[apart.index(x, y)];
-                    const float two = apart.c[c].data()[apart.index(x, y)];
-                    if (std::memcmp(&one, &two, sizeof one) == 0) continue;
-                    if (mismatches++ == 0)
-                        std::fprintf(stderr,
-                                     "radius %d, x=%d y=%d channel %d: nested %.9g, "
-                                     "alone %.9g\n",
-                                     alone.radii[0], x, y, c, one, two);
-                }
+        std::vector<gkf::Planes3> apart;
+        gkf::cross_regression_tile_compact(in, w, h, tile, alone, fits_of(apart, 1));
+        for (size_t plane = 0; plane < kPlanes; ++plane)
+            for (int c = 0; c < 3; ++c)
+                for (int y = tile.y0; y < tile.y1; ++y)
+                    for (int x = tile.x0; x < tile.x1; ++x) {
+                        const size_t at = apart[plane].index(x, y);
+                        const float one = together[i * kPlanes + plane].c[c].data()[at];
+                        const float two = apart[plane].c[c].data()[at];
+                        if (std::memcmp(&one, &two, sizeof one) == 0) continue;
+                        if (mismatches++ == 0)
+                            std::fprintf(stderr,
+                                         "radius %d, plane %zu (0: intercept), x=%d y=%d "
+                                         "channel %d: nested %.9g, alone %.9g\n",
+                                         alone.radii[0], plane, x, y, c, one, two);
+                    }
     }
     return mismatches;
 }

@@ -3,6 +3,7 @@
 // straight from the algorithm documented in plugins/volume/cross_regression.h,
 // and against what it must do to constant images, pure noise and edges.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <string>
@@ -72,16 +73,18 @@ const FilterPlugin& volume_plugin(Variant variant = Variant::Default)
 }
 
 /// Runs the volume filter with one window of `radius` (select=0), or with
-/// the per-pixel choice between two (select=1); fails the test on error.
+/// the per-pixel choice between two (select=1), at full resolution (scale=1)
+/// unless asked for the fit on the 2x2 reduction; fails the test on error.
 Light run_volume(const VolumeImages& img, int radius, int nthreads = 2,
-                 Variant variant = Variant::Default, int select = 0)
+                 Variant variant = Variant::Default, int select = 0, int scale = 1)
 {
     const FilterPlugin& plugin = volume_plugin(variant);
     std::string error;
     std::vector<double> params;
-    REQUIRE(plugin.resolve_params(
-        {{"radius", std::to_string(radius)}, {"select", std::to_string(select)}}, params,
-        error));
+    REQUIRE(plugin.resolve_params({{"radius", std::to_string(radius)},
+                                   {"select", std::to_string(select)},
+                                   {"scale", std::to_string(scale)}},
+                                  params, error));
     Light out;
     const LayerImages layers = layers_of(img, out);
     const bool ok = plugin.run(img.width, img.height, layers, params, nthreads, error);
@@ -92,9 +95,12 @@ Light run_volume(const VolumeImages& img, int radius, int nthreads = 2,
 
 // --- The naive reference --------------------------------------------------------
 
-/// The intercept of the 3x3 system a beta = rhs after the ridge solve_intercept
-/// adds to the slopes' diagonal, by Cramer's rule.
-double ridge_intercept(double a[3][3], const double rhs[3])
+/// A fit's coefficients: the intercept, then the slopes on the two guides.
+using Coefficients = std::array<double, 3>;
+
+/// The solution of the 3x3 system a beta = rhs after the ridge
+/// solve_coefficients adds to the slopes' diagonal, by Cramer's rule.
+Coefficients ridge_solution(double a[3][3], const double rhs[3])
 {
     for (int i = 1; i < 3; ++i)
         a[i][i] += kRidge * (1e-8 * a[0][0] + a[i][i]) + 1e-12;
@@ -103,19 +109,24 @@ double ridge_intercept(double a[3][3], const double rhs[3])
                m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
                m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     };
-    double first[3][3];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            first[i][j] = j == 0 ? rhs[i] : a[i][j];
-    return det(first) / det(a);
+    Coefficients beta;
+    for (int k = 0; k < 3; ++k) {
+        double replaced[3][3];
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+                replaced[i][j] = j == k ? rhs[i] : a[i][j];
+        beta[size_t(k)] = det(replaced) / det(a);
+    }
+    return beta;
 }
 
-/// One half buffer's estimate at every pixel (interleaved RGB): weights from
+/// One half buffer's fit at every pixel (interleaved RGB): weights from
 /// NL-means on `source` (the other half, of variance 2 * full_variance), a
 /// weighted least-squares fit of `target` on the two guides centred at p.
-std::vector<double> naive_half(const VolumeImages& img, const std::vector<float>& target,
-                               const std::vector<float>& source,
-                               const std::vector<float>& full_variance, int radius)
+std::vector<Coefficients> naive_half(const VolumeImages& img,
+                                     const std::vector<float>& target,
+                                     const std::vector<float>& source,
+                                     const std::vector<float>& full_variance, int radius)
 {
     const int w = img.width, h = img.height, f = kPatchRadius;
     auto u = [&](int x, int y, int c) { return double(source[img.at(x, y, c)]); };
@@ -145,7 +156,7 @@ std::vector<double> naive_half(const VolumeImages& img, const std::vector<float>
             }
         return sum / count;
     };
-    std::vector<double> out(img.size());
+    std::vector<Coefficients> out(img.size());
     for (int py = 0; py < h; ++py)
         for (int px = 0; px < w; ++px)
             for (int c = 0; c < 3; ++c) {
@@ -166,7 +177,7 @@ std::vector<double> naive_half(const VolumeImages& img, const std::vector<float>
                             rhs[i] += weight * x[i] * target[q];
                         }
                     }
-                out[img.at(px, py, c)] = ridge_intercept(a, rhs);
+                out[img.at(px, py, c)] = ridge_solution(a, rhs);
             }
     return out;
 }
@@ -176,11 +187,91 @@ std::vector<double> naive_light(const VolumeImages& img, const std::vector<float
                                 const std::vector<float>& b,
                                 const std::vector<float>& variance, int radius)
 {
-    const std::vector<double> from_a = naive_half(img, a, b, variance, radius);
-    const std::vector<double> from_b = naive_half(img, b, a, variance, radius);
+    const std::vector<Coefficients> from_a = naive_half(img, a, b, variance, radius);
+    const std::vector<Coefficients> from_b = naive_half(img, b, a, variance, radius);
     std::vector<double> out(img.size());
     for (size_t i = 0; i < out.size(); ++i)
-        out[i] = 0.5 * (from_a[i] + from_b[i]);
+        out[i] = 0.5 * (from_a[i][0] + from_b[i][0]);
+    return out;
+}
+
+/// The 2x2 means of an interleaved RGB image, those of an odd last column or
+/// row over the pixels there are; of variances of means, the variance of
+/// their mean (the sum over n^2).
+std::vector<float> naive_reduce(const std::vector<float>& in, int w, int h,
+                                bool of_variance)
+{
+    const int rw = (w + 1) / 2, rh = (h + 1) / 2;
+    std::vector<float> out(size_t(rw) * rh * 3);
+    for (int y = 0; y < rh; ++y)
+        for (int x = 0; x < rw; ++x)
+            for (int c = 0; c < 3; ++c) {
+                double sum = 0;
+                int n      = 0;
+                for (int yy = 2 * y; yy < std::min(h, 2 * y + 2); ++yy)
+                    for (int xx = 2 * x; xx < std::min(w, 2 * x + 2); ++xx, ++n)
+                        sum += in[3 * (size_t(yy) * w + xx) + c];
+                out[3 * (size_t(y) * rw + x) + c] =
+                    float(sum / (of_variance ? double(n) * n : double(n)));
+            }
+    return out;
+}
+
+/// Linear interpolation of a reduced image's value at the centre of
+/// full-resolution pixel x along one axis: that centre lies at
+/// (x + 1/2) / 2 - 1/2 reduced pixels, clamped to [0, reduced - 1].
+template <class At>
+double interpolate(int x, int reduced, const At& at)
+{
+    const double position = std::clamp((x + 0.5) / 2 - 0.5, 0.0, double(reduced - 1));
+    const int i0          = int(std::floor(position));
+    const int i1          = std::min(i0 + 1, reduced - 1);
+    const double t        = position - i0;
+    return (1 - t) * at(i0) + t * at(i1);
+}
+
+/// The light at scale=2, select=0: naive_half's fits of both halves on the
+/// layers reduced 2x2, with the window radius / 2; their mean; as a model
+/// offset + sum_j slope_j g_j, offset = b0 - sum_j b_j g_j(P) with the
+/// reduced guides at P; the offset and slopes interpolated bilinearly to each
+/// pixel of `img` and applied to its own guides.
+std::vector<double> naive_reduced_light(const VolumeImages& img,
+                                        const std::vector<float>& a,
+                                        const std::vector<float>& b,
+                                        const std::vector<float>& variance, int radius)
+{
+    const int w = img.width, h = img.height;
+    VolumeImages reduced((w + 1) / 2, (h + 1) / 2);
+    reduced.guide_direct        = naive_reduce(img.guide_direct, w, h, false);
+    reduced.guide_indirect      = naive_reduce(img.guide_indirect, w, h, false);
+    const std::vector<float> ra = naive_reduce(a, w, h, false),
+                             rb = naive_reduce(b, w, h, false),
+                             rv = naive_reduce(variance, w, h, true);
+    const int r                 = std::max(1, radius / 2);
+    const std::vector<Coefficients> from_a = naive_half(reduced, ra, rb, rv, r);
+    const std::vector<Coefficients> from_b = naive_half(reduced, rb, ra, rv, r);
+    std::vector<Coefficients> model(from_a.size());
+    for (size_t i = 0; i < model.size(); ++i) {
+        for (size_t k = 0; k < 3; ++k)
+            model[i][k] = 0.5 * (from_a[i][k] + from_b[i][k]);
+        model[i][0] -= model[i][1] * reduced.guide_direct[i] +
+                       model[i][2] * reduced.guide_indirect[i];
+    }
+    std::vector<double> out(img.size());
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            for (int c = 0; c < 3; ++c) {
+                auto coefficient = [&](size_t k) {
+                    return interpolate(y, reduced.height, [&](int ry) {
+                        return interpolate(x, reduced.width, [&](int rx) {
+                            return model[reduced.at(rx, ry, c)][k];
+                        });
+                    });
+                };
+                const size_t i = img.at(x, y, c);
+                out[i]         = coefficient(0) + coefficient(1) * img.guide_direct[i] +
+                         coefficient(2) * img.guide_indirect[i];
+            }
     return out;
 }
 
@@ -307,6 +398,43 @@ TEST_CASE("the volume filter matches a naive implementation on small random imag
     }
 }
 
+TEST_CASE("the volume filter's fit at half resolution matches a naive implementation",
+          "[volume]")
+{
+    // 23x17 and 9x41: odd sizes, whose last reduced column and row average
+    // fewer pixels, and a reduced image narrower than the patch (9x41 is 5
+    // wide). 24x16 with radius 8: a reduced window (9x9) as tall as the
+    // reduced image. 300x6: a reduced image (150 wide) wider than a tile.
+    const Case cases[] = {{23, 17, 2, 0}, {23, 17, 6, 0}, {24, 16, 8, 0},
+                          {9, 41, 4, 0},  {300, 6, 4, 0}, {23, 17, 6, 3}};
+    unsigned seed      = 110;
+    for (const Case& c : cases) {
+        VolumeImages img = random_images(c.width, c.height, seed++);
+        for (int y = 0; y < c.height; ++y)
+            for (int x = 0; x < c.zero_variance_columns; ++x)
+                for (int ch = 0; ch < 3; ++ch)
+                    img.direct_variance[img.at(x, y, ch)] = 0.0f;
+        const std::vector<double> direct = naive_reduced_light(
+            img, img.direct_a, img.direct_b, img.direct_variance, c.radius);
+        const std::vector<double> indirect = naive_reduced_light(
+            img, img.indirect_a, img.indirect_b, img.indirect_variance, c.radius);
+        for (Variant variant : {Variant::Default, Variant::ForcedBaseline}) {
+            INFO(c.width << "x" << c.height << ", radius " << c.radius << ", "
+                         << c.zero_variance_columns << " columns of zero variance, "
+                         << variant_name(variant));
+            const Light got = run_volume(img, c.radius, 2, variant, 0, 2);
+            {
+                INFO("direct");
+                check_close(got.direct, direct);
+            }
+            {
+                INFO("indirect");
+                check_close(got.indirect, indirect);
+            }
+        }
+    }
+}
+
 TEST_CASE("the volume filter returns a constant image unchanged", "[volume]")
 {
     // Both halves equal and constant: every colour difference is 0, so every
@@ -326,8 +454,9 @@ TEST_CASE("the volume filter returns a constant image unchanged", "[volume]")
         img.guide_indirect[i]    = uniform(rng);
     }
     const int radius = GENERATE(1, 4, 8);
-    INFO("radius " << radius);
-    const Light out = run_volume(img, radius);
+    const int scale  = GENERATE(1, 2);
+    INFO("radius " << radius << ", scale " << scale);
+    const Light out = run_volume(img, radius, 2, Variant::Default, 0, scale);
     // In exact arithmetic the output is the constant. In float, sum w y over
     // n = (2r+1)^2 equal terms is off by up to (n - 1) 2^-24 of itself, 1.7e-5
     // for r = 8, and the slopes' sums (sum w x_j y against y sum w x_j), which
@@ -392,7 +521,16 @@ TEST_CASE("pure noise of known variance on a flat image falls in variance by at 
     // factor 39 of the worst case of weights anywhere in [e^-1, 1]; and
     // <= 1.5 N, since no weighting of N values beats their plain mean: more
     // would mean the filter averages beyond its window, or not the noise.
-    const int w = 128, h = 128, radius = 8, N = (2 * radius + 1) * (2 * radius + 1);
+    //
+    // At scale=2 a reduced pixel is the mean of 4 and its variance a quarter,
+    // so the window of radius r/2 = 4 averages N = 4 x 9^2 = 324 pixels'
+    // worth, by the same argument; the output then interpolates between
+    // neighbouring reduced pixels' estimates, whose windows share most of
+    // their pixels, which lowers the variance only a little further.
+    const int scale = GENERATE(1, 2);
+    const int w = 128, h = 128, radius = 8;
+    const int N = scale * scale * (2 * (radius / scale) + 1) * (2 * (radius / scale) + 1);
+    INFO("scale " << scale);
     const double direct_truth = 2.0, direct_sigma = 0.4; // of a half
     const double indirect_truth = 0.5, indirect_sigma = 0.2;
     std::mt19937 rng(30);
@@ -408,7 +546,7 @@ TEST_CASE("pure noise of known variance on a flat image falls in variance by at 
         img.guide_direct[i]      = 1.0f;
         img.guide_indirect[i]    = 0.25f;
     }
-    const Light out = run_volume(img, radius);
+    const Light out = run_volume(img, radius, 2, Variant::Default, 0, scale);
 
     struct Layer {
         const char* name;
@@ -475,6 +613,15 @@ TEST_CASE("an edge in the guides survives", "[volume]")
     // so does the mean of both halves. Every checked pixel must be within 5
     // of those. A box blur of the same window would be off by step * r /
     // (2r+1), about half the step, far beyond that.
+    //
+    // At scale=2 the edges (at even columns) fall between reduced pixels, and
+    // p's side of a reduced window has 2 (r/2) + 1 = 7 reduced pixels of 4
+    // each in p's column pair, more than the 13 above. A pixel next to the
+    // edge takes its model from reduced pixels on both sides; each one's line
+    // passes through both groups' means, so at p's own guide value it gives
+    // p's side's mean as well.
+    const int scale = GENERATE(1, 2);
+    INFO("scale " << scale);
     const int w = 48, h = 26, radius = 6, direct_edge = 16, indirect_edge = 32;
     const double direct_sigma = 0.5, indirect_sigma = 0.3; // of a half
     std::mt19937 rng(40);
@@ -498,7 +645,7 @@ TEST_CASE("an edge in the guides survives", "[volume]")
                     float(indirect_truth[i] + indirect_sigma * normal(rng));
                 img.indirect_variance[i] = float(indirect_sigma * indirect_sigma / 2);
             }
-    const Light out = run_volume(img, radius);
+    const Light out = run_volume(img, radius, 2, Variant::Default, 0, scale);
 
     struct Layer {
         const char* name;
@@ -554,10 +701,11 @@ TEST_CASE("the volume filter gives the same result on one thread and on several"
     // 8), the last one partial, so several run at once; radius 8 is the
     // default.
     const VolumeImages img = random_images(43, 75, 60);
-    const Light one_thread = run_volume(img, 8, 1, Variant::Default, 1);
+    const int scale        = GENERATE(1, 2);
+    const Light one_thread = run_volume(img, 8, 1, Variant::Default, 1, scale);
     for (int nthreads : {2, 3, 0}) {
-        INFO(nthreads << " threads");
-        const Light several = run_volume(img, 8, nthreads, Variant::Default, 1);
+        INFO(nthreads << " threads, scale " << scale);
+        const Light several = run_volume(img, 8, nthreads, Variant::Default, 1, scale);
         CHECK(several.direct == one_thread.direct);
         CHECK(several.indirect == one_thread.indirect);
     }
