@@ -61,6 +61,12 @@ constexpr int num_sums(int guides)
     return m * (m + 1) / 2 + m;
 }
 
+/// Where solve_coefficients reads sum w x_a x_b (a <= b) in a pixel-channel's sums.
+constexpr int square_entry(int a, int b, int guides)
+{
+    return a * (guides + 1) - a * (a - 1) / 2 + (b - a);
+}
+
 /// Solves the (m x m) symmetric system in double with partial pivoting:
 /// beta[0] the intercept, beta[j] the slope on guide j. All zero where the
 /// system is singular.
@@ -121,12 +127,14 @@ struct Tile {
     int x0, x1, y0, y1;
 };
 
-/// Where one window's fit goes, per pixel and channel: its intercept (the
-/// estimate at the pixel) and, unless `slopes` is empty, its slope on each
-/// guide (the local linear model, to apply it at other pixels).
+/// Where one window's fit goes, per pixel p and channel: its intercept (the
+/// estimate at p) and, unless they are empty, per guide j: its slope, and
+/// the weighted mean and mean square of the regressor g_j(q) - g_j(p) over
+/// the window (where the fit has its data). The last three apply the local
+/// linear model at other pixels (reduced_resolution.h).
 struct WindowFit {
     Planes3* intercept = nullptr;
-    std::vector<Planes3*> slopes;
+    std::vector<Planes3*> slopes, offset_mean, offset_square;
 };
 
 /// The per-pixel distance of the pixels [xa, xb) of row y to their neighbours
@@ -526,10 +534,18 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
                     for (int e = 0; e < nsums; ++e)
                         entries[e] = channel_sums[size_t(e) * stride + size_t(x)];
                     solve_coefficients(entries, guides, s.ridge, beta);
-                    const size_t at            = size_t(y) * width + size_t(tile.x0 + x);
-                    out[i].intercept->c[c][at] = float(beta[0]);
-                    for (size_t j = 0; j < out[i].slopes.size(); ++j)
-                        out[i].slopes[j]->c[c][at] = float(beta[j + 1]);
+                    const size_t at         = size_t(y) * width + size_t(tile.x0 + x);
+                    const WindowFit& fit    = out[i];
+                    fit.intercept->c[c][at] = float(beta[0]);
+                    for (size_t j = 0; j < fit.slopes.size(); ++j)
+                        fit.slopes[j]->c[c][at] = float(beta[j + 1]);
+                    // The weights sum to at least 1: the pixel's own is 1.
+                    const float total = entries[0];
+                    for (int j = 0; j < int(fit.offset_mean.size()); ++j) {
+                        fit.offset_mean[size_t(j)]->c[c][at] = entries[1 + j] / total;
+                        fit.offset_square[size_t(j)]->c[c][at] =
+                            entries[square_entry(1 + j, 1 + j, guides)] / total;
+                    }
                 }
             }
 }
@@ -593,7 +609,7 @@ inline void cross_regression_tile_compact(const RegressionSources& in, int width
             copy_region(in.guides[j], width, r0, r1, c0, c1, storage[3 + j]));
     // Local planes for every plane of `out`, in the same shape: (to, from) pairs.
     std::vector<Planes3> local_planes;
-    local_planes.reserve(out.size() * (1 + detail::kMaxGuides));
+    local_planes.reserve(out.size() * (1 + 3 * detail::kMaxGuides));
     std::vector<std::pair<Planes3*, const Planes3*>> copies;
     auto local_of = [&](Planes3* whole) {
         local_planes.emplace_back(w, h, 0);
@@ -602,9 +618,13 @@ inline void cross_regression_tile_compact(const RegressionSources& in, int width
     };
     std::vector<WindowFit> local_out;
     for (const WindowFit& fit : out) {
-        WindowFit local_fit{local_of(fit.intercept), {}};
-        for (Planes3* slope : fit.slopes)
-            local_fit.slopes.push_back(local_of(slope));
+        WindowFit local_fit{local_of(fit.intercept), {}, {}, {}};
+        for (Planes3* plane : fit.slopes)
+            local_fit.slopes.push_back(local_of(plane));
+        for (Planes3* plane : fit.offset_mean)
+            local_fit.offset_mean.push_back(local_of(plane));
+        for (Planes3* plane : fit.offset_square)
+            local_fit.offset_square.push_back(local_of(plane));
         local_out.push_back(std::move(local_fit));
     }
     const Tile local_tile{tile.x0 - c0, tile.x1 - c0, tile.y0 - r0, tile.y1 - r0};

@@ -49,26 +49,13 @@ inline RGBImage reduce_2x2(const InterleavedRGB& in, int width, int height,
     return out;
 }
 
-/// A local linear model per pixel and channel of a reduced image:
-/// y = offset + sum_j slope[j] g_j, g_j the same channel of guide j.
-struct LinearModel {
-    Planes3 offset;
-    std::vector<Planes3> slope;
+/// The local fits of a reduced image, per pixel P and channel: the model
+/// y = intercept + sum_j slope[j] (g_j - g_j(P)), and where it has its data:
+/// the weighted mean and mean square of g_j(q) - g_j(P) over its window.
+struct LocalFits {
+    Planes3 intercept;
+    std::vector<Planes3> slope, offset_mean, offset_square;
 };
-
-/// The model of a fit centred at each pixel P, y = b0 + sum_j b_j (g_j - g_j(P)),
-/// made independent of P: offset = b0 - sum_j b_j g_j(P).
-inline LinearModel model_of_fit(Planes3 intercept, std::vector<Planes3> slope,
-                                const std::vector<InterleavedRGB>& guides)
-{
-    LinearModel model{std::move(intercept), std::move(slope)};
-    const size_t n = size_t(model.offset.width) * size_t(model.offset.height);
-    for (size_t j = 0; j < model.slope.size(); ++j)
-        for (int c = 0; c < 3; ++c)
-            for (size_t i = 0; i < n; ++i)
-                model.offset.c[c][i] -= model.slope[j].c[c][i] * guides[j].at(i, c);
-    return model;
-}
 
 /// Bilinear taps along one axis: full-resolution pixel x, whose centre x + 1/2
 /// is at (x + 1/2) / 2 - 1/2 in reduced pixels, between reduced pixels i0
@@ -85,39 +72,59 @@ struct Taps {
     }
 };
 
-/// Evaluates `model`, fitted on the 2x2 reduction of a width x height image,
-/// at each of that image's pixels: its coefficients interpolated bilinearly
-/// between the reduced pixels' centres, applied to that pixel's own guides.
-/// `out` is interleaved RGB.
-inline void apply_linear_model(const LinearModel& model,
-                               const std::vector<InterleavedRGB>& guides, int width,
-                               int height, int nthreads, float* out)
+/// The guides' spread below which a fit's data count as one point: a
+/// standard deviation of 1 % of the guide's value (and 1e-6 absolute).
+constexpr float kRelativeSpreadFloor = 1e-4f, kSpreadFloor = 1e-12f;
+
+/// The estimate at each pixel of a width x height image from the fits of its
+/// 2x2 reduction (`reduced_guides` there): each of the four reduced pixels P
+/// around the pixel's centre predicts its value from the pixel's own guides,
+/// and the predictions are averaged with the bilinear weights, each divided
+/// by 1 + M^2, M^2 = sum_j (d_j - mean_j)^2 / variance_j, d_j = g_j - g_j(P)
+/// and mean_j, variance_j those of the regressor in P's fit. That is the
+/// fit's own prediction variance (its leverage) up to a factor, with the
+/// guides taken as uncorrelated: a fit whose data all lie near one guide
+/// value (next to a noiseless background, where NL-means weighs few pixels)
+/// has steep, unfounded slopes, and the pixels it would extrapolate to get
+/// their estimates from the other fits. `out` is interleaved RGB.
+inline void apply_local_fits(const LocalFits& fits,
+                             const std::vector<InterleavedRGB>& reduced_guides,
+                             const std::vector<InterleavedRGB>& guides, int width,
+                             int height, int nthreads, float* out)
 {
-    const int rw = model.offset.width, rh = model.offset.height;
+    const int rw = fits.intercept.width, rh = fits.intercept.height;
     std::vector<Taps> columns;
     for (int x = 0; x < width; ++x)
         columns.emplace_back(x, rw);
     for_each_row(height, nthreads, [&](int y) {
         const Taps row(y, rh);
-        auto sample = [&](const Planes3& plane, int c, const Taps& col) {
-            const Plane& p = plane.c[c];
-            auto at        = [&](int yy, int xx) {
-                return p[size_t(yy) * size_t(rw) + size_t(xx)];
-            };
-            const float top =
-                at(row.i0, col.i0) + col.t * (at(row.i0, col.i1) - at(row.i0, col.i0));
-            const float bottom =
-                at(row.i1, col.i0) + col.t * (at(row.i1, col.i1) - at(row.i1, col.i0));
-            return top + row.t * (bottom - top);
-        };
         for (int x = 0; x < width; ++x) {
-            const size_t pixel = size_t(y) * size_t(width) + size_t(x);
+            const Taps& col                   = columns[size_t(x)];
+            const size_t pixel                = size_t(y) * size_t(width) + size_t(x);
+            const std::pair<int, float> ys[2] = {{row.i0, 1 - row.t}, {row.i1, row.t}};
+            const std::pair<int, float> xs[2] = {{col.i0, 1 - col.t}, {col.i1, col.t}};
             for (int c = 0; c < 3; ++c) {
-                float value = sample(model.offset, c, columns[size_t(x)]);
-                for (size_t j = 0; j < model.slope.size(); ++j)
-                    value += sample(model.slope[j], c, columns[size_t(x)]) *
-                             guides[j].at(pixel, c);
-                out[3 * pixel + size_t(c)] = value;
+                double sum = 0, total = 0;
+                for (const auto& [ry, wy] : ys)
+                    for (const auto& [rx, wx] : xs) {
+                        const size_t p    = size_t(ry) * size_t(rw) + size_t(rx);
+                        double prediction = fits.intercept.c[c][p], m2 = 0;
+                        for (size_t j = 0; j < fits.slope.size(); ++j) {
+                            const float gp    = reduced_guides[j].at(p, c);
+                            const double d    = double(guides[j].at(pixel, c)) - gp;
+                            const double mean = fits.offset_mean[j].c[c][p];
+                            const double variance =
+                                std::max(0.0,
+                                         fits.offset_square[j].c[c][p] - mean * mean) +
+                                kRelativeSpreadFloor * gp * gp + kSpreadFloor;
+                            prediction += fits.slope[j].c[c][p] * d;
+                            m2 += (d - mean) * (d - mean) / variance;
+                        }
+                        const double weight = double(wy) * wx / (1 + m2);
+                        sum += weight * prediction;
+                        total += weight;
+                    }
+                out[3 * pixel + size_t(c)] = float(sum / total);
             }
         }
     });

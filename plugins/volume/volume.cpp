@@ -170,10 +170,11 @@ struct LightLayers {
 };
 
 /// One candidate window's fits of both halves: per half the intercepts (the
-/// estimates) and, if asked for, the slopes on each guide.
+/// estimates) and, if asked for, per guide the slopes and the regressor's
+/// weighted mean and mean square (WindowFit).
 struct CandidateFits {
     std::array<Planes3, 2> intercept;
-    std::array<std::vector<Planes3>, 2> slope;
+    std::array<std::vector<Planes3>, 2> slope, offset_mean, offset_square;
 };
 
 /// Dual-buffer error estimate of one candidate's two half estimates: A's
@@ -212,11 +213,11 @@ std::vector<float> larger_weight(const std::vector<CandidateFits>& fits,
 }
 
 /// Fits both halves, each weighted by the other, for each window radius in
-/// `settings` (one pass serves them all), with the slopes if `with_slopes`.
-/// Empty if the host asked to stop.
+/// `settings` (one pass serves them all), with all of CandidateFits if
+/// `whole_fits`, else the intercepts only. Empty if the host asked to stop.
 std::vector<CandidateFits> fit_candidates(const LightLayers& in,
                                           const CrossRegressionSettings& settings,
-                                          bool with_slopes, int nthreads,
+                                          bool whole_fits, int nthreads,
                                           Progress& progress)
 {
     const int w = in.width, h = in.height;
@@ -229,11 +230,17 @@ std::vector<CandidateFits> fit_candidates(const LightLayers& in,
     for (CandidateFits& fit : fits)
         for (size_t half = 0; half < 2; ++half) {
             fit.intercept[half] = Planes3(w, h, 0);
-            for (size_t j = 0; with_slopes && j < in.guides.size(); ++j)
-                fit.slope[half].emplace_back(w, h, 0);
-            WindowFit out{&fit.intercept[half], {}};
-            for (Planes3& slope : fit.slope[half])
-                out.slopes.push_back(&slope);
+            WindowFit out{&fit.intercept[half], {}, {}, {}};
+            const std::pair<std::vector<Planes3>*, std::vector<Planes3*>*> per_guide[] = {
+                {&fit.slope[half], &out.slopes},
+                {&fit.offset_mean[half], &out.offset_mean},
+                {&fit.offset_square[half], &out.offset_square}};
+            for (const auto& [planes, views] : per_guide) {
+                for (size_t j = 0; whole_fits && j < in.guides.size(); ++j)
+                    planes->emplace_back(w, h, 0);
+                for (Planes3& plane : *planes)
+                    views->push_back(&plane);
+            }
             outputs[half].push_back(std::move(out));
         }
     const std::vector<Tile> tiles = tiles_of(w, h);
@@ -294,32 +301,57 @@ bool filter_full_resolution(const LightLayers& in,
     return true;
 }
 
-/// Filters one light on its 2x2 reduction (`in`, and `reduced_guides` for
-/// its guides): the blended local linear model, applied at each pixel of the
-/// width x height image to `guides` there, into `out` (interleaved RGB).
-bool filter_half_resolution(const LightLayers& in,
-                            const CrossRegressionSettings& settings,
-                            const std::vector<InterleavedRGB>& guides, int width,
-                            int height, int nthreads, Progress& progress, float* out)
+/// The local fits of the two halves of `reduced`, blended between the
+/// candidates (empty planes if the host asked to stop).
+LocalFits blended_local_fits(const LightLayers& reduced,
+                             const CrossRegressionSettings& settings, int nthreads,
+                             Progress& progress)
 {
     const std::vector<CandidateFits> fits =
-        fit_candidates(in, settings, true, nthreads, progress);
-    if (fits.empty()) return false;
-    const std::vector<float> larger = larger_weight(fits, in, kHalfResolutionChoice);
-    Planes3 intercept               = blend_candidates(
-                      fits, larger, in, [](const CandidateFits& fit, size_t half) -> const Planes3& {
-            return fit.intercept[half];
-        });
-    std::vector<Planes3> slope;
-    for (size_t j = 0; j < in.guides.size(); ++j)
-        slope.push_back(blend_candidates(
-            fits, larger, in,
-            [j](const CandidateFits& fit, size_t half) -> const Planes3& {
-                return fit.slope[half][j];
-            }));
-    const LinearModel model =
-        model_of_fit(std::move(intercept), std::move(slope), in.guides);
-    apply_linear_model(model, guides, width, height, nthreads, out);
+        fit_candidates(reduced, settings, true, nthreads, progress);
+    if (fits.empty()) return {};
+    const std::vector<float> larger = larger_weight(fits, reduced, kHalfResolutionChoice);
+    LocalFits local{
+        blend_candidates(fits, larger, reduced,
+                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
+                             return fit.intercept[half];
+                         }),
+        {},
+        {},
+        {}};
+    // A mixture of the fits' weighted data has the blend of their means and
+    // mean squares.
+    using PerGuide = std::array<std::vector<Planes3>, 2> CandidateFits::*;
+    const std::pair<PerGuide, std::vector<Planes3>*> per_guide[] = {
+        {&CandidateFits::slope, &local.slope},
+        {&CandidateFits::offset_mean, &local.offset_mean},
+        {&CandidateFits::offset_square, &local.offset_square}};
+    for (const auto& [member, blended] : per_guide)
+        for (size_t j = 0; j < reduced.guides.size(); ++j)
+            blended->push_back(blend_candidates(
+                fits, larger, reduced,
+                [member = member, j](const CandidateFits& fit, size_t half)
+                    -> const Planes3& { return (fit.*member)[half][j]; }));
+    return local;
+}
+
+/// Filters one light (`full`) on its 2x2 reduction, whose guides are
+/// `reduced_guides`: the blended local fits applied at each pixel to its own
+/// guides, into `out` (interleaved RGB).
+bool filter_half_resolution(const LightLayers& full,
+                            const std::vector<InterleavedRGB>& reduced_guides,
+                            const CrossRegressionSettings& settings, int nthreads,
+                            Progress& progress, float* out)
+{
+    const int w = full.width, h = full.height;
+    const RGBImage a        = reduce_2x2(full.half_a, w, h, false),
+                   b        = reduce_2x2(full.half_b, w, h, false),
+                   variance = reduce_2x2(full.half_variance, w, h, true);
+    const LightLayers reduced{a.width,  a.height,        a.view(),
+                              b.view(), variance.view(), reduced_guides};
+    const LocalFits local = blended_local_fits(reduced, settings, nthreads, progress);
+    if (progress.stopped()) return false;
+    apply_local_fits(local, reduced_guides, full.guides, w, h, nthreads, out);
     return true;
 }
 
@@ -343,40 +375,32 @@ int run(const gkd_filter_job* job)
         const CrossRegressionSettings settings   = settings_of(job, scale);
         const std::vector<InterleavedRGB> guides = {{input_pixels(job, kGuideDirect)},
                                                     {input_pixels(job, kGuideIndirect)}};
-        // The images the fits run on: the job's own, or their 2x2 reductions.
-        const int fit_width  = scale == 2 ? (w + 1) / 2 : w;
-        const int fit_height = scale == 2 ? (h + 1) / 2 : h;
+        // At scale 2 the fits run on 2x2 reductions, the guides' made once.
         std::vector<RGBImage> reduced_guides;
-        std::vector<InterleavedRGB> fit_guides = guides;
-        if (scale == 2) {
-            fit_guides.clear();
-            for (const InterleavedRGB& guide : guides)
+        std::vector<InterleavedRGB> reduced_views;
+        reduced_guides.reserve(guides.size());
+        if (scale == 2)
+            for (const InterleavedRGB& guide : guides) {
                 reduced_guides.push_back(reduce_2x2(guide, w, h, false));
-            for (const RGBImage& guide : reduced_guides)
-                fit_guides.push_back(guide.view());
-        }
-        const int ntiles = int(tiles_of(fit_width, fit_height).size());
+                reduced_views.push_back(reduced_guides.back().view());
+            }
+        const int ntiles = int(
+            tiles_of(scale == 2 ? (w + 1) / 2 : w, scale == 2 ? (h + 1) / 2 : h).size());
         Progress progress(job, 2 * 2 * ntiles);
         for (const LightIO& light : kLights) {
-            const InterleavedRGB a{input_pixels(job, light.a)},
-                b{input_pixels(job, light.b)};
             // The variance of a half's mean: twice that of the whole's.
-            const InterleavedRGB half_variance{input_pixels(job, light.variance), 2.0f};
-            float* out = output_pixels(job, light.out);
-            bool done  = false;
-            if (scale == 2) {
-                const RGBImage ra = reduce_2x2(a, w, h, false),
-                               rb = reduce_2x2(b, w, h, false),
-                               rv = reduce_2x2(half_variance, w, h, true);
-                const LightLayers layers{fit_width, fit_height, ra.view(),
-                                         rb.view(), rv.view(),  fit_guides};
-                done = filter_half_resolution(layers, settings, guides, w, h,
-                                              job->nthreads, progress, out);
-            } else {
-                const LightLayers layers{w, h, a, b, half_variance, guides};
-                done = filter_full_resolution(layers, settings, job->nthreads, progress,
-                                              out);
-            }
+            const LightLayers full{w,
+                                   h,
+                                   {input_pixels(job, light.a)},
+                                   {input_pixels(job, light.b)},
+                                   {input_pixels(job, light.variance), 2.0f},
+                                   guides};
+            float* out      = output_pixels(job, light.out);
+            const bool done = scale == 2
+                                  ? filter_half_resolution(full, reduced_views, settings,
+                                                           job->nthreads, progress, out)
+                                  : filter_full_resolution(full, settings, job->nthreads,
+                                                           progress, out);
             if (!done) return GKD_RUN_CANCELLED;
         }
         return GKD_RUN_OK;

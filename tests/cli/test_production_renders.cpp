@@ -110,17 +110,30 @@ double roughness(const std::vector<float>& v, int width)
     return sum / double(count);
 }
 
-// The output colour is the input colour with the indirect light replaced by
-// its filtered version. Where there is no medium it is the sky, plus only
-// what the filter spread from the cloud's edge: not black.
+// The output colour is the input colour with the indirect light, and the
+// direct light where the filter filters it too (the volume filter: it writes
+// a "_denoised" layer for it then), replaced by its filtered version. Where
+// there is no medium it is the sky, plus only what the filter spread from the
+// cloud's edge: not black.
 void check_colour_rebuilt(const ImageBuf& in, const ImageBuf& out, const ForeignNames& n)
 {
     const std::vector<float> color_in  = layer_pixels(in, n.color),
-                             ind_in    = layer_pixels(in, n.indirect),
-                             ind_dn    = layer_pixels(out, n.indirect + "_denoised"),
                              color_out = layer_pixels(out, n.color);
+    std::vector<float> expected        = color_in;
+    for (const std::string& light : {n.indirect, n.direct}) {
+        std::vector<int> channels;
+        std::string error;
+        const bool filtered = find_layer(out.spec(), light + "_denoised", {"R", "G", "B"},
+                                         "test", channels, error);
+        if (light == n.indirect) REQUIRE(filtered);
+        if (!filtered) continue;
+        const std::vector<float> before = layer_pixels(in, light),
+                                 after  = layer_pixels(out, light + "_denoised");
+        for (size_t i = 0; i < expected.size(); ++i)
+            expected[i] += after[i] - before[i];
+    }
     for (size_t i = 0; i < color_out.size(); ++i)
-        REQUIRE(color_out[i] == Approx(color_in[i] - ind_in[i] + ind_dn[i]).margin(1e-5));
+        REQUIRE(color_out[i] == Approx(expected[i]).margin(1e-5));
     const int width = in.spec().width;
     for (int y = 0; y < in.spec().height; ++y)
         for (int c = 0; c < 3; ++c) { // x = 0: alpha 0, all sky
@@ -128,7 +141,8 @@ void check_colour_rebuilt(const ImageBuf& in, const ImageBuf& out, const Foreign
             CHECK(v >= 0.999f * kSky[c]);
             CHECK(v <= kSky[c] + 0.05f);
         }
-    CHECK(roughness(ind_dn, width) < 0.5 * roughness(ind_in, width)); // it did filter
+    CHECK(roughness(layer_pixels(out, n.indirect + "_denoised"), width) <
+          0.5 * roughness(layer_pixels(in, n.indirect), width)); // it did filter
 }
 
 void check_refused(const std::string& arguments, const std::string& output,

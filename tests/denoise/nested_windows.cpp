@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <cstring>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "volume/cross_regression.h"
@@ -44,15 +45,23 @@ size_t nested_window_mismatches()
     const gkf::Tile tile{16, 144, 40, 72};
     gkf::CrossRegressionSettings nested;
     nested.radii = {2, 4, 9};
-    // Per window its intercept and its two slopes (kPlanes planes).
-    constexpr size_t kPlanes = 3;
-    auto fits_of             = [&](std::vector<gkf::Planes3>& planes, size_t windows) {
+    // Per window its intercept, then per guide its slope, the regressor's
+    // mean and its mean square: kPlanes planes.
+    constexpr size_t kGuides = 2, kPlanes = 1 + 3 * kGuides;
+    auto fits_of = [&](std::vector<gkf::Planes3>& planes, size_t windows) {
         for (size_t i = 0; i < windows * kPlanes; ++i)
             planes.emplace_back(w, h, 0);
         std::vector<gkf::WindowFit> fits;
-        for (size_t i = 0; i < windows; ++i)
-            fits.push_back({&planes[i * kPlanes],
-                            {&planes[i * kPlanes + 1], &planes[i * kPlanes + 2]}});
+        for (size_t i = 0; i < windows; ++i) {
+            gkf::Planes3* first = &planes[i * kPlanes];
+            gkf::WindowFit fit{first, {}, {}, {}};
+            for (size_t j = 0; j < kGuides; ++j) {
+                fit.slopes.push_back(first + 1 + j);
+                fit.offset_mean.push_back(first + 1 + kGuides + j);
+                fit.offset_square.push_back(first + 1 + 2 * kGuides + j);
+            }
+            fits.push_back(std::move(fit));
+        }
         return fits;
     };
     std::vector<gkf::Planes3> together;

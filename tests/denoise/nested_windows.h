@@ -13,7 +13,8 @@ namespace gk::test {
 
 /// Runs cross_regression_tile_compact on random layers with radii 2, 4 and 9
 /// nested, and with each alone, over a tile inside the image; returns the
-/// number of estimates (intercepts and slopes) that differ in any bit.
+/// number of values (intercepts, slopes and the regressors' moments) that
+/// differ in any bit.
 size_t nested_window_mismatches();
 
 } // namespace gk::test

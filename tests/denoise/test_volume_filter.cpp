@@ -8,6 +8,7 @@
 #include <random>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "filter_test_support.h"
@@ -98,6 +99,13 @@ Light run_volume(const VolumeImages& img, int radius, int nthreads = 2,
 /// A fit's coefficients: the intercept, then the slopes on the two guides.
 using Coefficients = std::array<double, 3>;
 
+/// A fit at one pixel-channel: its coefficients, and the weighted mean and
+/// mean square of each guide's regressor g(q) - g(p) over its window.
+struct NaiveFit {
+    Coefficients beta;
+    std::array<double, 2> mean, square;
+};
+
 /// The solution of the 3x3 system a beta = rhs after the ridge
 /// solve_coefficients adds to the slopes' diagonal, by Cramer's rule.
 Coefficients ridge_solution(double a[3][3], const double rhs[3])
@@ -123,10 +131,10 @@ Coefficients ridge_solution(double a[3][3], const double rhs[3])
 /// One half buffer's fit at every pixel (interleaved RGB): weights from
 /// NL-means on `source` (the other half, of variance 2 * full_variance), a
 /// weighted least-squares fit of `target` on the two guides centred at p.
-std::vector<Coefficients> naive_half(const VolumeImages& img,
-                                     const std::vector<float>& target,
-                                     const std::vector<float>& source,
-                                     const std::vector<float>& full_variance, int radius)
+std::vector<NaiveFit> naive_half(const VolumeImages& img,
+                                 const std::vector<float>& target,
+                                 const std::vector<float>& source,
+                                 const std::vector<float>& full_variance, int radius)
 {
     const int w = img.width, h = img.height, f = kPatchRadius;
     auto u = [&](int x, int y, int c) { return double(source[img.at(x, y, c)]); };
@@ -156,7 +164,7 @@ std::vector<Coefficients> naive_half(const VolumeImages& img,
             }
         return sum / count;
     };
-    std::vector<Coefficients> out(img.size());
+    std::vector<NaiveFit> out(img.size());
     for (int py = 0; py < h; ++py)
         for (int px = 0; px < w; ++px)
             for (int c = 0; c < 3; ++c) {
@@ -177,7 +185,12 @@ std::vector<Coefficients> naive_half(const VolumeImages& img,
                             rhs[i] += weight * x[i] * target[q];
                         }
                     }
-                out[img.at(px, py, c)] = ridge_solution(a, rhs);
+                NaiveFit& fit = out[img.at(px, py, c)];
+                for (int j = 0; j < 2; ++j) {
+                    fit.mean[size_t(j)]   = a[0][j + 1] / a[0][0];
+                    fit.square[size_t(j)] = a[j + 1][j + 1] / a[0][0];
+                }
+                fit.beta = ridge_solution(a, rhs);
             }
     return out;
 }
@@ -187,11 +200,11 @@ std::vector<double> naive_light(const VolumeImages& img, const std::vector<float
                                 const std::vector<float>& b,
                                 const std::vector<float>& variance, int radius)
 {
-    const std::vector<Coefficients> from_a = naive_half(img, a, b, variance, radius);
-    const std::vector<Coefficients> from_b = naive_half(img, b, a, variance, radius);
+    const std::vector<NaiveFit> from_a = naive_half(img, a, b, variance, radius);
+    const std::vector<NaiveFit> from_b = naive_half(img, b, a, variance, radius);
     std::vector<double> out(img.size());
     for (size_t i = 0; i < out.size(); ++i)
-        out[i] = 0.5 * (from_a[i][0] + from_b[i][0]);
+        out[i] = 0.5 * (from_a[i].beta[0] + from_b[i].beta[0]);
     return out;
 }
 
@@ -217,24 +230,14 @@ std::vector<float> naive_reduce(const std::vector<float>& in, int w, int h,
     return out;
 }
 
-/// Linear interpolation of a reduced image's value at the centre of
-/// full-resolution pixel x along one axis: that centre lies at
-/// (x + 1/2) / 2 - 1/2 reduced pixels, clamped to [0, reduced - 1].
-template <class At>
-double interpolate(int x, int reduced, const At& at)
-{
-    const double position = std::clamp((x + 0.5) / 2 - 0.5, 0.0, double(reduced - 1));
-    const int i0          = int(std::floor(position));
-    const int i1          = std::min(i0 + 1, reduced - 1);
-    const double t        = position - i0;
-    return (1 - t) * at(i0) + t * at(i1);
-}
-
 /// The light at scale=2, select=0: naive_half's fits of both halves on the
-/// layers reduced 2x2, with the window radius / 2; their mean; as a model
-/// offset + sum_j slope_j g_j, offset = b0 - sum_j b_j g_j(P) with the
-/// reduced guides at P; the offset and slopes interpolated bilinearly to each
-/// pixel of `img` and applied to its own guides.
+/// layers reduced 2x2, with the window radius / 2, and their mean (of every
+/// quantity). Each pixel's estimate is the mean of the predictions of the
+/// four reduced pixels P nearest its centre, b0 + sum_j b_j (g_j - g_j(P))
+/// with its own guides g, weighted by the bilinear weights over 1 + M^2,
+/// M^2 = sum_j (d_j - mean_j)^2 / (variance_j + 1e-4 g_j(P)^2 + 1e-12),
+/// d_j = g_j - g_j(P). A pixel centre lies at (x + 1/2) / 2 - 1/2 reduced
+/// pixels, clamped to the reduced image.
 std::vector<double> naive_reduced_light(const VolumeImages& img,
                                         const std::vector<float>& a,
                                         const std::vector<float>& b,
@@ -242,35 +245,53 @@ std::vector<double> naive_reduced_light(const VolumeImages& img,
 {
     const int w = img.width, h = img.height;
     VolumeImages reduced((w + 1) / 2, (h + 1) / 2);
-    reduced.guide_direct        = naive_reduce(img.guide_direct, w, h, false);
-    reduced.guide_indirect      = naive_reduce(img.guide_indirect, w, h, false);
-    const std::vector<float> ra = naive_reduce(a, w, h, false),
-                             rb = naive_reduce(b, w, h, false),
-                             rv = naive_reduce(variance, w, h, true);
-    const int r                 = std::max(1, radius / 2);
-    const std::vector<Coefficients> from_a = naive_half(reduced, ra, rb, rv, r);
-    const std::vector<Coefficients> from_b = naive_half(reduced, rb, ra, rv, r);
-    std::vector<Coefficients> model(from_a.size());
-    for (size_t i = 0; i < model.size(); ++i) {
-        for (size_t k = 0; k < 3; ++k)
-            model[i][k] = 0.5 * (from_a[i][k] + from_b[i][k]);
-        model[i][0] -= model[i][1] * reduced.guide_direct[i] +
-                       model[i][2] * reduced.guide_indirect[i];
-    }
+    reduced.guide_direct               = naive_reduce(img.guide_direct, w, h, false);
+    reduced.guide_indirect             = naive_reduce(img.guide_indirect, w, h, false);
+    const std::vector<float> ra        = naive_reduce(a, w, h, false),
+                             rb        = naive_reduce(b, w, h, false),
+                             rv        = naive_reduce(variance, w, h, true);
+    const int r                        = std::max(1, radius / 2);
+    const std::vector<NaiveFit> from_a = naive_half(reduced, ra, rb, rv, r);
+    const std::vector<NaiveFit> from_b = naive_half(reduced, rb, ra, rv, r);
+    auto taps                          = [](int x, int size) {
+        const double position = std::clamp((x + 0.5) / 2 - 0.5, 0.0, double(size - 1));
+        const int i0          = int(std::floor(position));
+        const double t        = position - i0;
+        return std::array<std::pair<int, double>, 2>{
+            {{i0, 1 - t}, {std::min(i0 + 1, size - 1), t}}};
+    };
     std::vector<double> out(img.size());
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) {
-                auto coefficient = [&](size_t k) {
-                    return interpolate(y, reduced.height, [&](int ry) {
-                        return interpolate(x, reduced.width, [&](int rx) {
-                            return model[reduced.at(rx, ry, c)][k];
-                        });
-                    });
-                };
-                const size_t i = img.at(x, y, c);
-                out[i]         = coefficient(0) + coefficient(1) * img.guide_direct[i] +
-                         coefficient(2) * img.guide_indirect[i];
+                const size_t i       = img.at(x, y, c);
+                const double here[2] = {img.guide_direct[i], img.guide_indirect[i]};
+                double sum = 0, total = 0;
+                for (const auto& [ry, wy] : taps(y, reduced.height))
+                    for (const auto& [rx, wx] : taps(x, reduced.width)) {
+                        const size_t p     = reduced.at(rx, ry, c);
+                        const double gp[2] = {reduced.guide_direct[p],
+                                              reduced.guide_indirect[p]};
+                        double prediction = 0.5 * (from_a[p].beta[0] + from_b[p].beta[0]);
+                        double m2         = 0;
+                        for (size_t j = 0; j < 2; ++j) {
+                            const double d = here[j] - gp[j];
+                            const double slope =
+                                0.5 * (from_a[p].beta[j + 1] + from_b[p].beta[j + 1]);
+                            const double mean =
+                                0.5 * (from_a[p].mean[j] + from_b[p].mean[j]);
+                            const double square =
+                                0.5 * (from_a[p].square[j] + from_b[p].square[j]);
+                            const double spread = std::max(0.0, square - mean * mean) +
+                                                  1e-4 * gp[j] * gp[j] + 1e-12;
+                            prediction += slope * d;
+                            m2 += (d - mean) * (d - mean) / spread;
+                        }
+                        const double weight = wy * wx / (1 + m2);
+                        sum += weight * prediction;
+                        total += weight;
+                    }
+                out[i] = sum / total;
             }
     return out;
 }
