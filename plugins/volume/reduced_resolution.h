@@ -86,13 +86,14 @@ constexpr float kRelativeSpreadFloor = 1e-4f, kSpreadFloor = 1e-12f;
 /// guides taken as uncorrelated: a fit whose data all lie near one guide
 /// value (next to a noiseless background, where NL-means weighs few pixels)
 /// has steep, unfounded slopes, and the pixels it would extrapolate to get
-/// their estimates from the other fits. `out` is interleaved RGB.
-inline void apply_local_fits(const LocalFits& fits,
-                             const std::vector<InterleavedRGB>& reduced_guides,
-                             const std::vector<InterleavedRGB>& guides, int width,
-                             int height, int nthreads, float* out)
+/// their estimates from the other fits. Planar RGB.
+inline Planes3 apply_local_fits(const LocalFits& fits,
+                                const std::vector<InterleavedRGB>& reduced_guides,
+                                const std::vector<InterleavedRGB>& guides, int width,
+                                int height, int nthreads)
 {
     const int rw = fits.intercept.width, rh = fits.intercept.height;
+    Planes3 out(width, height, 0);
     std::vector<Taps> columns;
     for (int x = 0; x < width; ++x)
         columns.emplace_back(x, rw);
@@ -124,10 +125,11 @@ inline void apply_local_fits(const LocalFits& fits,
                         sum += weight * prediction;
                         total += weight;
                     }
-                out[3 * pixel + size_t(c)] = float(sum / total);
+                out.c[c][pixel] = float(sum / total);
             }
         }
     });
+    return out;
 }
 
 } // namespace gkf

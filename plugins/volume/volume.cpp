@@ -21,9 +21,10 @@ constexpr gkd_param_desc kParams[] = {
           "half-width n of the larger window: (2n+1)x(2n+1) full-resolution pixels"),
     param("select", GKD_PARAM_INT, 1.0, 0.0, 1.0, false,
           "1: choose per pixel between windows of n and 3n/5; 0: n only"),
-    param("scale", GKD_PARAM_INT, 2.0, 1.0, 2.0, false,
-          "2: fit on the image reduced 2x2 and apply the fitted linear model at "
-          "full resolution (1/16 of the work); 1: fit at full resolution"),
+    param("scale", GKD_PARAM_INT, 0.0, 0.0, 2.0, false,
+          "2: fit on the image reduced 2x2 and apply the fits at full resolution "
+          "(1/16 of the work); 1: fit at full resolution; 0: 2 for images of at "
+          "least 256 pixels each way, else 1"),
 };
 static_assert(param_at(kParams, kRadius, "radius"));
 static_assert(param_at(kParams, kSelect, "select"));
@@ -71,10 +72,13 @@ const char kHelp[] =
     "the one with the lower estimated error is kept: the error of A's estimate\n"
     "is measured against B's values less B's variance (and the other way\n"
     "round), averaged over 25x25 pixels; the choice is smoothed over 13x13.\n"
-    "With scale=2 (the default) all of this runs on the layers averaged over\n"
-    "2x2 pixels, with windows of n/2, and the fit's local linear model\n"
-    "(offset + slopes x guides) is interpolated to full resolution and applied\n"
-    "to the full-resolution guides (the fast guided filter of He and Sun 2015).\n"
+    "With scale=2 (the default from 256x256 up) all of this runs on the layers\n"
+    "averaged over 2x2 pixels, with windows of n/2, and each pixel's value is\n"
+    "predicted from its own guides by the four nearest reduced pixels' fits\n"
+    "(as the fast guided filter of He and Sun 2015 applies its local models),\n"
+    "averaged with bilinear weights, each over 1 + the pixel's squared distance\n"
+    "from the fit's data in guide space (its leverage), so that no fit\n"
+    "extrapolates far.\n"
     "There is nothing to tune: the bandwidth is in units of the measured\n"
     "variance. The guides come from gkrender (docs/aovs.md).\n"
     "Border: windows and patches are clipped to the image and the fit uses\n"
@@ -281,6 +285,15 @@ Planes3 blend_candidates(const std::vector<CandidateFits>& fits,
     return out;
 }
 
+/// Writes planar RGB `planes` into `out`, interleaved RGB.
+void interleave(const Planes3& planes, float* out)
+{
+    const size_t n = size_t(planes.width) * size_t(planes.height);
+    for (size_t i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c)
+            out[3 * i + size_t(c)] = planes.c[c][i];
+}
+
 /// Filters one light at full resolution into `out` (interleaved RGB): the
 /// blended estimates themselves.
 bool filter_full_resolution(const LightLayers& in,
@@ -295,9 +308,7 @@ bool filter_full_resolution(const LightLayers& in,
                          [](const CandidateFits& fit, size_t half) -> const Planes3& {
                              return fit.intercept[half];
                          });
-    for (size_t i = 0; i < in.pixels(); ++i)
-        for (int c = 0; c < 3; ++c)
-            out[3 * i + size_t(c)] = estimate.c[c][i];
+    interleave(estimate, out);
     return true;
 }
 
@@ -335,13 +346,23 @@ LocalFits blended_local_fits(const LightLayers& reduced,
     return local;
 }
 
+// The reduction loses what varies within 2x2 pixels and the guides do not
+// explain, most of it where the guides change fast. A fit at full resolution
+// in a 3x3 window is a candidate there, chosen per pixel as the windows are
+// (measured on Cloud, 200^2, 64 spp: E 0.513 reduced, 0.363 with it, 0.324
+// fitted at full resolution; windows of 5x5 and 7x7 gave 0.357 and 0.356 for
+// more time; at 400^2 it changes E by under 0.1 %).
+constexpr int kDetailRadius = 1;
+
 /// Filters one light (`full`) on its 2x2 reduction, whose guides are
 /// `reduced_guides`: the blended local fits applied at each pixel to its own
-/// guides, into `out` (interleaved RGB).
+/// guides, and with select=1 a full-resolution fit in a small window chosen
+/// per pixel where it has the lower estimated error (kDetailRadius). Into
+/// `out`, interleaved RGB.
 bool filter_half_resolution(const LightLayers& full,
                             const std::vector<InterleavedRGB>& reduced_guides,
-                            const CrossRegressionSettings& settings, int nthreads,
-                            Progress& progress, float* out)
+                            const CrossRegressionSettings& settings, bool select,
+                            int nthreads, Progress& progress, float* out)
 {
     const int w = full.width, h = full.height;
     const RGBImage a        = reduce_2x2(full.half_a, w, h, false),
@@ -351,12 +372,48 @@ bool filter_half_resolution(const LightLayers& full,
                               b.view(), variance.view(), reduced_guides};
     const LocalFits local = blended_local_fits(reduced, settings, nthreads, progress);
     if (progress.stopped()) return false;
-    apply_local_fits(local, reduced_guides, full.guides, w, h, nthreads, out);
+    Planes3 base = apply_local_fits(local, reduced_guides, full.guides, w, h, nthreads);
+    if (!select) {
+        interleave(base, out);
+        return true;
+    }
+    CrossRegressionSettings detail_settings = settings;
+    detail_settings.radii                   = {kDetailRadius};
+    std::vector<CandidateFits> fits =
+        fit_candidates(full, detail_settings, false, nthreads, progress);
+    if (fits.empty()) return false;
+    // The base as a candidate of its own, the same for both halves.
+    CandidateFits base_fit;
+    base_fit.intercept[1] = Planes3(w, h, 0);
+    for (int c = 0; c < 3; ++c)
+        std::copy_n(base.c[c].data(), full.pixels(), base_fit.intercept[1].c[c].data());
+    base_fit.intercept[0] = std::move(base);
+    fits.insert(fits.begin(), std::move(base_fit));
+    interleave(
+        blend_candidates(fits, larger_weight(fits, full, kFullResolutionChoice), full,
+                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
+                             return fit.intercept[half];
+                         }),
+        out);
     return true;
 }
 
-/// The fit's window radii at the fit's resolution, smaller first (the blend
-/// weight goes from the small to the large).
+// Below this many pixels each way, scale=0 fits at full resolution. The
+// reduction loses what of the light varies within 2x2 pixels and the guides
+// do not explain, which matters where the medium spans few pixels: at 64^2
+// the 16 spp Smoke's RMS is 1.00 reduced against 0.83, at 400^2 E is within
+// -5 % to +4 % of the full-resolution fit's (docs/denoiser.md). Small images
+// are cheap to fit at full resolution anyway.
+constexpr int kReduceFromSide = 256;
+
+/// The scale the fits run at: scale=, or for 0 the one for this image size.
+int scale_of(const gkd_filter_job* job)
+{
+    const int scale = int(job->params[kScale]);
+    if (scale != 0) return scale;
+    return std::min(job->width, job->height) >= kReduceFromSide ? 2 : 1;
+}
+
 CrossRegressionSettings settings_of(const gkd_filter_job* job, int scale)
 {
     CrossRegressionSettings settings;
@@ -371,7 +428,7 @@ CrossRegressionSettings settings_of(const gkd_filter_job* job, int scale)
 int run(const gkd_filter_job* job)
 {
     try {
-        const int w = job->width, h = job->height, scale = int(job->params[kScale]);
+        const int w = job->width, h = job->height, scale = scale_of(job);
         const CrossRegressionSettings settings   = settings_of(job, scale);
         const std::vector<InterleavedRGB> guides = {{input_pixels(job, kGuideDirect)},
                                                     {input_pixels(job, kGuideIndirect)}};
@@ -384,9 +441,12 @@ int run(const gkd_filter_job* job)
                 reduced_guides.push_back(reduce_2x2(guide, w, h, false));
                 reduced_views.push_back(reduced_guides.back().view());
             }
-        const int ntiles = int(
-            tiles_of(scale == 2 ? (w + 1) / 2 : w, scale == 2 ? (h + 1) / 2 : h).size());
-        Progress progress(job, 2 * 2 * ntiles);
+        // Per light and half, a task a tile of each fit.
+        const bool select = job->params[kSelect] != 0;
+        int tasks         = int(tiles_of(w, h).size());
+        if (scale == 2)
+            tasks = int(tiles_of((w + 1) / 2, (h + 1) / 2).size()) + (select ? tasks : 0);
+        Progress progress(job, 2 * 2 * tasks);
         for (const LightIO& light : kLights) {
             // The variance of a half's mean: twice that of the whole's.
             const LightLayers full{w,
@@ -395,12 +455,12 @@ int run(const gkd_filter_job* job)
                                    {input_pixels(job, light.b)},
                                    {input_pixels(job, light.variance), 2.0f},
                                    guides};
-            float* out      = output_pixels(job, light.out);
-            const bool done = scale == 2
-                                  ? filter_half_resolution(full, reduced_views, settings,
-                                                           job->nthreads, progress, out)
-                                  : filter_full_resolution(full, settings, job->nthreads,
-                                                           progress, out);
+            float* out = output_pixels(job, light.out);
+            const bool done =
+                scale == 2 ? filter_half_resolution(full, reduced_views, settings, select,
+                                                    job->nthreads, progress, out)
+                           : filter_full_resolution(full, settings, job->nthreads,
+                                                    progress, out);
             if (!done) return GKD_RUN_CANCELLED;
         }
         return GKD_RUN_OK;

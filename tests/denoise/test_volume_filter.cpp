@@ -75,7 +75,8 @@ const FilterPlugin& volume_plugin(Variant variant = Variant::Default)
 
 /// Runs the volume filter with one window of `radius` (select=0), or with
 /// the per-pixel choice between two (select=1), at full resolution (scale=1)
-/// unless asked for the fit on the 2x2 reduction; fails the test on error.
+/// unless asked for the fit on the 2x2 reduction (2) or the default's choice
+/// (0); fails the test on error.
 Light run_volume(const VolumeImages& img, int radius, int nthreads = 2,
                  Variant variant = Variant::Default, int select = 0, int scale = 1)
 {
@@ -456,6 +457,21 @@ TEST_CASE("the volume filter's fit at half resolution matches a naive implementa
     }
 }
 
+TEST_CASE("the default scale fits on the reduction from 256 pixels each way", "[volume]")
+{
+    const VolumeImages square = random_images(256, 256, 120);
+    const Light automatic     = run_volume(square, 10, 2, Variant::Default, 1, 0);
+    const Light reduced       = run_volume(square, 10, 2, Variant::Default, 1, 2);
+    CHECK(automatic.direct == reduced.direct);
+    CHECK(automatic.indirect == reduced.indirect);
+    const VolumeImages short_one = random_images(300, 255, 121);
+    const Light small_automatic  = run_volume(short_one, 10, 2, Variant::Default, 1, 0);
+    const Light full             = run_volume(short_one, 10, 2, Variant::Default, 1, 1);
+    CHECK(small_automatic.direct == full.direct);
+    CHECK(small_automatic.indirect == full.indirect);
+    CHECK(full.direct != run_volume(short_one, 10, 2, Variant::Default, 1, 2).direct);
+}
+
 TEST_CASE("the volume filter returns a constant image unchanged", "[volume]")
 {
     // Both halves equal and constant: every colour difference is 0, so every
@@ -476,8 +492,9 @@ TEST_CASE("the volume filter returns a constant image unchanged", "[volume]")
     }
     const int radius = GENERATE(1, 4, 8);
     const int scale  = GENERATE(1, 2);
-    INFO("radius " << radius << ", scale " << scale);
-    const Light out = run_volume(img, radius, 2, Variant::Default, 0, scale);
+    const int select = GENERATE(0, 1);
+    INFO("radius " << radius << ", scale " << scale << ", select " << select);
+    const Light out = run_volume(img, radius, 2, Variant::Default, select, scale);
     // In exact arithmetic the output is the constant. In float, sum w y over
     // n = (2r+1)^2 equal terms is off by up to (n - 1) 2^-24 of itself, 1.7e-5
     // for r = 8, and the slopes' sums (sum w x_j y against y sum w x_j), which
