@@ -135,6 +135,14 @@ struct Tile {
 struct WindowFit {
     Planes3* intercept = nullptr;
     std::vector<Planes3*> slopes, offset_mean, offset_square;
+
+    /// Each list empty or one plane a guide.
+    bool valid(size_t guides) const
+    {
+        for (const auto* planes : {&slopes, &offset_mean, &offset_square})
+            if (!planes->empty() && planes->size() != guides) return false;
+        return intercept && offset_mean.size() == offset_square.size();
+    }
 };
 
 /// The per-pixel distance of the pixels [xa, xb) of row y to their neighbours
@@ -454,7 +462,10 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
     const int r = s.largest_radius(), f = s.patch_radius;
     const size_t windows = s.radii.size();
     const int guides     = int(in.guides.size());
-    const int nsums      = num_sums(guides);
+    assert(out.size() == windows &&
+           std::all_of(out.begin(), out.end(),
+                       [&](const WindowFit& fit) { return fit.valid(size_t(guides)); }));
+    const int nsums = num_sums(guides);
     const int rows = tile.y1 - tile.y0, cols = tile.x1 - tile.x0;
     // Distances cover the tile and the patch's reach around it.
     const int d0 = std::max(0, tile.y0 - f), d1 = std::min(height, tile.y1 + f);
@@ -607,7 +618,11 @@ inline void cross_regression_tile_compact(const RegressionSources& in, int width
     for (size_t j = 0; j < in.guides.size(); ++j)
         local.guides.push_back(
             copy_region(in.guides[j], width, r0, r1, c0, c1, storage[3 + j]));
-    // Local planes for every plane of `out`, in the same shape: (to, from) pairs.
+    // Local planes for every plane of `out`, in the same shape: (to, from)
+    // pairs. Reserved, so that the pointers stay valid (WindowFit::valid).
+    assert(std::all_of(out.begin(), out.end(), [&](const WindowFit& fit) {
+        return fit.valid(in.guides.size());
+    }));
     std::vector<Planes3> local_planes;
     local_planes.reserve(out.size() * (1 + 3 * detail::kMaxGuides));
     std::vector<std::pair<Planes3*, const Planes3*>> copies;

@@ -1,12 +1,13 @@
-// The volume filter's fit at half resolution (its `scale=2`, the default).
-// The layers are averaged over 2x2 pixels, the regression of
-// cross_regression.h runs on that image with windows of half the radius, and
-// the local linear model it fits there is applied at full resolution to the
-// full-resolution guides, as the fast guided filter does (K. He and J. Sun,
-// Fast guided filter, arXiv 1505.00996, 2015). The guides are noise-free, so
-// the detail they carry comes back at full resolution; what the fit adds, an
-// offset and a slope per guide, varies slowly and interpolates well. A
-// quarter of the pixels with a quarter of the offsets: 1/16 of the work.
+// The volume filter's fit at half resolution (its `scale=2`, the default
+// from 256x256 up). The layers are averaged over 2x2 pixels, the regression
+// of cross_regression.h runs on that image with windows of half the radius,
+// and the local linear models it fits there predict each full-resolution
+// pixel from its own guides, as the fast guided filter applies its coarse
+// models to the fine guide (K. He and J. Sun, Fast guided filter, arXiv
+// 1505.00996, 2015). The guides are noise-free, so the detail they carry
+// comes back at full resolution; what the fit adds, an offset and a slope
+// per guide, varies slowly. A quarter of the pixels with a quarter of the
+// offsets: 1/16 of the fit's work.
 #pragma once
 
 #include <algorithm>
@@ -72,9 +73,10 @@ struct Taps {
     }
 };
 
-/// The guides' spread below which a fit's data count as one point: a
-/// standard deviation of 1 % of the guide's value (and 1e-6 absolute).
-constexpr float kRelativeSpreadFloor = 1e-4f, kSpreadFloor = 1e-12f;
+/// The least spread of a fit's data along a guide: a standard deviation of
+/// 1 % of the guide's level there (its value at P and the data's RMS offset
+/// from it; more than float's rounding of mean square - mean^2), and 1e-6.
+constexpr double kRelativeSpreadFloor = 1e-4, kSpreadFloor = 1e-12;
 
 /// The estimate at each pixel of a width x height image from the fits of its
 /// 2x2 reduction (`reduced_guides` there): each of the four reduced pixels P
@@ -111,13 +113,14 @@ inline Planes3 apply_local_fits(const LocalFits& fits,
                         const size_t p    = size_t(ry) * size_t(rw) + size_t(rx);
                         double prediction = fits.intercept.c[c][p], m2 = 0;
                         for (size_t j = 0; j < fits.slope.size(); ++j) {
-                            const float gp    = reduced_guides[j].at(p, c);
-                            const double d    = double(guides[j].at(pixel, c)) - gp;
-                            const double mean = fits.offset_mean[j].c[c][p];
+                            const float gp      = reduced_guides[j].at(p, c);
+                            const double d      = double(guides[j].at(pixel, c)) - gp;
+                            const double mean   = fits.offset_mean[j].c[c][p];
+                            const double square = fits.offset_square[j].c[c][p];
                             const double variance =
-                                std::max(0.0,
-                                         fits.offset_square[j].c[c][p] - mean * mean) +
-                                kRelativeSpreadFloor * gp * gp + kSpreadFloor;
+                                std::max(0.0, square - mean * mean) +
+                                kRelativeSpreadFloor * (double(gp) * gp + square) +
+                                kSpreadFloor;
                             prediction += fits.slope[j].c[c][p] * d;
                             m2 += (d - mean) * (d - mean) / variance;
                         }

@@ -5,6 +5,7 @@
 #include <array>
 #include <atomic>
 #include <mutex>
+#include <utility>
 
 #include "common/plugin_job.h"
 #include "cross_regression.h"
@@ -18,13 +19,16 @@ enum Param { kRadius, kSelect, kScale };
 
 constexpr gkd_param_desc kParams[] = {
     param("radius", GKD_PARAM_INT, 10.0, 1.0, 32.0, false,
-          "half-width n of the larger window: (2n+1)x(2n+1) full-resolution pixels"),
+          "half-width n of the larger window: (2n+1)x(2n+1) pixels (at scale 2, "
+          "2(n/2)+1 reduced pixels each way)"),
     param("select", GKD_PARAM_INT, 1.0, 0.0, 1.0, false,
-          "1: choose per pixel between windows of n and 3n/5; 0: n only"),
+          "1: choose per pixel between windows of n and 3n/5, and at scale 2 also "
+          "a 3x3 fit at full resolution; 0: the window of n only"),
     param("scale", GKD_PARAM_INT, 0.0, 0.0, 2.0, false,
           "2: fit on the image reduced 2x2 and apply the fits at full resolution "
-          "(1/16 of the work); 1: fit at full resolution; 0: 2 for images of at "
-          "least 256 pixels each way, else 1"),
+          "(1/16 of the work, and a 3x3 fit at full resolution with select=1); "
+          "1: fit at full resolution; 0: 2 for images of at least 256 pixels each "
+          "way, else 1"),
 };
 static_assert(param_at(kParams, kRadius, "radius"));
 static_assert(param_at(kParams, kSelect, "select"));
@@ -73,12 +77,15 @@ const char kHelp[] =
     "is measured against B's values less B's variance (and the other way\n"
     "round), averaged over 25x25 pixels; the choice is smoothed over 13x13.\n"
     "With scale=2 (the default from 256x256 up) all of this runs on the layers\n"
-    "averaged over 2x2 pixels, with windows of n/2, and each pixel's value is\n"
-    "predicted from its own guides by the four nearest reduced pixels' fits\n"
-    "(as the fast guided filter of He and Sun 2015 applies its local models),\n"
-    "averaged with bilinear weights, each over 1 + the pixel's squared distance\n"
-    "from the fit's data in guide space (its leverage), so that no fit\n"
-    "extrapolates far.\n"
+    "averaged over 2x2 pixels, with windows of n/2 and the choice smoothed over\n"
+    "7x7 reduced pixels, and each pixel's value is predicted from its own\n"
+    "guides by the four nearest reduced pixels' fits (as the fast guided filter\n"
+    "of He and Sun 2015 applies its local models), averaged with bilinear\n"
+    "weights, each over 1 + the pixel's squared distance from the fit's data in\n"
+    "guide space (its leverage), so that no fit extrapolates far. With\n"
+    "select=1 a fit at full resolution in a 3x3 window is then chosen per pixel\n"
+    "where its estimated error is the lower: what varies within 2x2 pixels and\n"
+    "the guides do not explain.\n"
     "There is nothing to tune: the bandwidth is in units of the measured\n"
     "variance. The guides come from gkrender (docs/aovs.md).\n"
     "Border: windows and patches are clipped to the image and the fit uses\n"
@@ -201,19 +208,19 @@ std::vector<float> estimated_error(const CandidateFits& fit, const LightLayers& 
     return box_blur(e, in.width, in.height, radius);
 }
 
-/// Per pixel, the weight of the larger of two candidates: the fraction of
-/// its neighbourhood where the larger's estimated error is the lower one.
-/// 0 everywhere with one candidate.
-std::vector<float> larger_weight(const std::vector<CandidateFits>& fits,
+/// Per pixel, the weight of the second of two candidates: the fraction of
+/// its neighbourhood where its estimated error is the lower one. 0 everywhere
+/// with one candidate.
+std::vector<float> second_weight(const std::vector<CandidateFits>& fits,
                                  const LightLayers& in, ChoiceRadii radii)
 {
     if (fits.size() != 2) return std::vector<float>(in.pixels(), 0.0f);
-    const std::vector<float> small_error = estimated_error(fits[0], in, radii.error);
-    const std::vector<float> large_error = estimated_error(fits[1], in, radii.error);
-    std::vector<float> larger(small_error.size());
-    for (size_t i = 0; i < larger.size(); ++i)
-        larger[i] = large_error[i] < small_error[i] ? 1.0f : 0.0f;
-    return box_blur(larger, in.width, in.height, radii.choice);
+    const std::vector<float> first_error  = estimated_error(fits[0], in, radii.error);
+    const std::vector<float> second_error = estimated_error(fits[1], in, radii.error);
+    std::vector<float> second(first_error.size());
+    for (size_t i = 0; i < second.size(); ++i)
+        second[i] = second_error[i] < first_error[i] ? 1.0f : 0.0f;
+    return box_blur(second, in.width, in.height, radii.choice);
 }
 
 /// Fits both halves, each weighted by the other, for each window radius in
@@ -264,25 +271,27 @@ std::vector<CandidateFits> fit_candidates(const LightLayers& in,
     return fits;
 }
 
-/// Per pixel, the mean of the two halves' planes of each candidate, blended
-/// from the smaller candidate's to the larger's by `larger`. `plane_of(fit,
-/// half)` picks the plane.
-template <class PlaneOf>
+/// Per pixel and channel, value(fit, c, i) of the first candidate blended
+/// towards the last one's by `weight`.
+template <class Value>
 Planes3 blend_candidates(const std::vector<CandidateFits>& fits,
-                         const std::vector<float>& larger, const LightLayers& in,
-                         const PlaneOf& plane_of)
+                         const std::vector<float>& weight, const LightLayers& in,
+                         const Value& value)
 {
     Planes3 out(in.width, in.height, 0);
-    const CandidateFits &small = fits.front(), &large = fits.back();
+    const CandidateFits &first = fits.front(), &last = fits.back();
     for (int c = 0; c < 3; ++c)
         for (size_t i = 0; i < in.pixels(); ++i) {
-            const float small_value =
-                0.5f * (plane_of(small, 0).c[c][i] + plane_of(small, 1).c[c][i]);
-            const float large_value =
-                0.5f * (plane_of(large, 0).c[c][i] + plane_of(large, 1).c[c][i]);
-            out.c[c][i] = small_value + larger[i] * (large_value - small_value);
+            const float first_value = value(first, c, i), last_value = value(last, c, i);
+            out.c[c][i] = first_value + weight[i] * (last_value - first_value);
         }
     return out;
+}
+
+/// A candidate's estimate: the mean of its two halves'.
+float mean_of_halves(const CandidateFits& fit, int c, size_t i)
+{
+    return 0.5f * (fit.intercept[0].c[c][i] + fit.intercept[1].c[c][i]);
 }
 
 /// Writes planar RGB `planes` into `out`, interleaved RGB.
@@ -303,62 +312,55 @@ bool filter_full_resolution(const LightLayers& in,
     const std::vector<CandidateFits> fits =
         fit_candidates(in, settings, false, nthreads, progress);
     if (fits.empty()) return false;
-    const Planes3 estimate =
-        blend_candidates(fits, larger_weight(fits, in, kFullResolutionChoice), in,
-                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
-                             return fit.intercept[half];
-                         });
-    interleave(estimate, out);
+    interleave(blend_candidates(fits, second_weight(fits, in, kFullResolutionChoice), in,
+                                mean_of_halves),
+               out);
     return true;
 }
 
-/// The local fits of the two halves of `reduced`, blended between the
-/// candidates (empty planes if the host asked to stop).
-LocalFits blended_local_fits(const LightLayers& reduced,
-                             const CrossRegressionSettings& settings, int nthreads,
-                             Progress& progress)
+/// One half's local fits of `reduced`, blended between the candidates by
+/// `weight`. A mixture of the fits' weighted data has the blend of their
+/// means and mean squares.
+LocalFits local_fits_of_half(const std::vector<CandidateFits>& fits,
+                             const std::vector<float>& weight, const LightLayers& reduced,
+                             size_t half)
 {
-    const std::vector<CandidateFits> fits =
-        fit_candidates(reduced, settings, true, nthreads, progress);
-    if (fits.empty()) return {};
-    const std::vector<float> larger = larger_weight(fits, reduced, kHalfResolutionChoice);
-    LocalFits local{
-        blend_candidates(fits, larger, reduced,
-                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
-                             return fit.intercept[half];
-                         }),
-        {},
-        {},
-        {}};
-    // A mixture of the fits' weighted data has the blend of their means and
-    // mean squares.
-    using PerGuide = std::array<std::vector<Planes3>, 2> CandidateFits::*;
-    const std::pair<PerGuide, std::vector<Planes3>*> per_guide[] = {
-        {&CandidateFits::slope, &local.slope},
-        {&CandidateFits::offset_mean, &local.offset_mean},
-        {&CandidateFits::offset_square, &local.offset_square}};
-    for (const auto& [member, blended] : per_guide)
-        for (size_t j = 0; j < reduced.guides.size(); ++j)
-            blended->push_back(blend_candidates(
-                fits, larger, reduced,
-                [member = member, j](const CandidateFits& fit, size_t half)
-                    -> const Planes3& { return (fit.*member)[half][j]; }));
+    auto blend = [&](auto member, size_t j) {
+        return blend_candidates(fits, weight, reduced,
+                                [&](const CandidateFits& fit, int c, size_t i) {
+                                    return (fit.*member)[half][j].c[c][i];
+                                });
+    };
+    LocalFits local{blend_candidates(fits, weight, reduced,
+                                     [&](const CandidateFits& fit, int c, size_t i) {
+                                         return fit.intercept[half].c[c][i];
+                                     }),
+                    {},
+                    {},
+                    {}};
+    for (size_t j = 0; j < reduced.guides.size(); ++j) {
+        local.slope.push_back(blend(&CandidateFits::slope, j));
+        local.offset_mean.push_back(blend(&CandidateFits::offset_mean, j));
+        local.offset_square.push_back(blend(&CandidateFits::offset_square, j));
+    }
     return local;
 }
 
 // The reduction loses what varies within 2x2 pixels and the guides do not
 // explain, most of it where the guides change fast. A fit at full resolution
 // in a 3x3 window is a candidate there, chosen per pixel as the windows are
-// (measured on Cloud, 200^2, 64 spp: E 0.513 reduced, 0.363 with it, 0.324
+// (measured on Cloud, 200^2, 64 spp: E 0.513 reduced, 0.358 with it, 0.324
 // fitted at full resolution; windows of 5x5 and 7x7 gave 0.357 and 0.356 for
 // more time; at 400^2 it changes E by under 0.1 %).
 constexpr int kDetailRadius = 1;
 
 /// Filters one light (`full`) on its 2x2 reduction, whose guides are
-/// `reduced_guides`: the blended local fits applied at each pixel to its own
-/// guides, and with select=1 a full-resolution fit in a small window chosen
-/// per pixel where it has the lower estimated error (kDetailRadius). Into
-/// `out`, interleaved RGB.
+/// `reduced_guides`: per half, its local fits blended between the two windows
+/// and applied at each pixel to the pixel's own guides (apply_local_fits);
+/// with select=1 a full-resolution fit in a 3x3 window (kDetailRadius) as a
+/// second candidate, chosen per pixel where it has the lower estimated error.
+/// Each candidate keeps an estimate per half, so that its error is estimated
+/// against the other half as the windows' are. Into `out`, interleaved RGB.
 bool filter_half_resolution(const LightLayers& full,
                             const std::vector<InterleavedRGB>& reduced_guides,
                             const CrossRegressionSettings& settings, bool select,
@@ -370,40 +372,37 @@ bool filter_half_resolution(const LightLayers& full,
                    variance = reduce_2x2(full.half_variance, w, h, true);
     const LightLayers reduced{a.width,  a.height,        a.view(),
                               b.view(), variance.view(), reduced_guides};
-    const LocalFits local = blended_local_fits(reduced, settings, nthreads, progress);
-    if (progress.stopped()) return false;
-    Planes3 base = apply_local_fits(local, reduced_guides, full.guides, w, h, nthreads);
-    if (!select) {
-        interleave(base, out);
-        return true;
+    const std::vector<CandidateFits> windows =
+        fit_candidates(reduced, settings, true, nthreads, progress);
+    if (windows.empty()) return false;
+    const std::vector<float> larger =
+        second_weight(windows, reduced, kHalfResolutionChoice);
+    std::vector<CandidateFits> candidates(1);
+    for (size_t half = 0; half < 2; ++half)
+        candidates[0].intercept[half] =
+            apply_local_fits(local_fits_of_half(windows, larger, reduced, half),
+                             reduced_guides, full.guides, w, h, nthreads);
+    if (select) {
+        CrossRegressionSettings detail_settings = settings;
+        detail_settings.radii                   = {kDetailRadius};
+        std::vector<CandidateFits> detail =
+            fit_candidates(full, detail_settings, false, nthreads, progress);
+        if (detail.empty()) return false;
+        candidates.push_back(std::move(detail.front()));
     }
-    CrossRegressionSettings detail_settings = settings;
-    detail_settings.radii                   = {kDetailRadius};
-    std::vector<CandidateFits> fits =
-        fit_candidates(full, detail_settings, false, nthreads, progress);
-    if (fits.empty()) return false;
-    // The base as a candidate of its own, the same for both halves.
-    CandidateFits base_fit;
-    base_fit.intercept[1] = Planes3(w, h, 0);
-    for (int c = 0; c < 3; ++c)
-        std::copy_n(base.c[c].data(), full.pixels(), base_fit.intercept[1].c[c].data());
-    base_fit.intercept[0] = std::move(base);
-    fits.insert(fits.begin(), std::move(base_fit));
-    interleave(
-        blend_candidates(fits, larger_weight(fits, full, kFullResolutionChoice), full,
-                         [](const CandidateFits& fit, size_t half) -> const Planes3& {
-                             return fit.intercept[half];
-                         }),
-        out);
+    interleave(blend_candidates(candidates,
+                                second_weight(candidates, full, kFullResolutionChoice),
+                                full, mean_of_halves),
+               out);
     return true;
 }
 
 // Below this many pixels each way, scale=0 fits at full resolution. The
 // reduction loses what of the light varies within 2x2 pixels and the guides
-// do not explain, which matters where the medium spans few pixels: at 64^2
-// the 16 spp Smoke's RMS is 1.00 reduced against 0.83, at 400^2 E is within
-// -5 % to +4 % of the full-resolution fit's (docs/denoiser.md). Small images
-// are cheap to fit at full resolution anyway.
+// do not explain, which matters where the medium spans few pixels: at 200^2
+// and 64 spp Cloud's E is 10 % above the full-resolution fit's, at 64^2 and
+// 16 spp Smoke's RMS 12 %; at 400^2 E is within -5 % and +4 % of it
+// (docs/denoiser.md). Small images are cheap to fit at full resolution.
 constexpr int kReduceFromSide = 256;
 
 /// The scale the fits run at: scale=, or for 0 the one for this image size.

@@ -232,13 +232,14 @@ std::vector<float> naive_reduce(const std::vector<float>& in, int w, int h,
 }
 
 /// The light at scale=2, select=0: naive_half's fits of both halves on the
-/// layers reduced 2x2, with the window radius / 2, and their mean (of every
-/// quantity). Each pixel's estimate is the mean of the predictions of the
-/// four reduced pixels P nearest its centre, b0 + sum_j b_j (g_j - g_j(P))
-/// with its own guides g, weighted by the bilinear weights over 1 + M^2,
-/// M^2 = sum_j (d_j - mean_j)^2 / (variance_j + 1e-4 g_j(P)^2 + 1e-12),
-/// d_j = g_j - g_j(P). A pixel centre lies at (x + 1/2) / 2 - 1/2 reduced
-/// pixels, clamped to the reduced image.
+/// layers reduced 2x2, with the window radius / 2. Each half's estimate at a
+/// pixel is the mean of the predictions of its fits at the four reduced
+/// pixels P nearest the pixel's centre, b0 + sum_j b_j (g_j - g_j(P)) with
+/// the pixel's own guides g, weighted by the bilinear weights over 1 + M^2,
+/// M^2 = sum_j (d_j - mean_j)^2 / spread_j, d_j = g_j - g_j(P),
+/// spread_j = variance_j + 1e-4 (g_j(P)^2 + square_j) + 1e-12; the light is
+/// the mean of the halves'. A pixel centre lies at (x + 1/2) / 2 - 1/2
+/// reduced pixels, clamped to the reduced image.
 std::vector<double> naive_reduced_light(const VolumeImages& img,
                                         const std::vector<float>& a,
                                         const std::vector<float>& b,
@@ -246,53 +247,53 @@ std::vector<double> naive_reduced_light(const VolumeImages& img,
 {
     const int w = img.width, h = img.height;
     VolumeImages reduced((w + 1) / 2, (h + 1) / 2);
-    reduced.guide_direct               = naive_reduce(img.guide_direct, w, h, false);
-    reduced.guide_indirect             = naive_reduce(img.guide_indirect, w, h, false);
-    const std::vector<float> ra        = naive_reduce(a, w, h, false),
-                             rb        = naive_reduce(b, w, h, false),
-                             rv        = naive_reduce(variance, w, h, true);
-    const int r                        = std::max(1, radius / 2);
-    const std::vector<NaiveFit> from_a = naive_half(reduced, ra, rb, rv, r);
-    const std::vector<NaiveFit> from_b = naive_half(reduced, rb, ra, rv, r);
-    auto taps                          = [](int x, int size) {
+    reduced.guide_direct                  = naive_reduce(img.guide_direct, w, h, false);
+    reduced.guide_indirect                = naive_reduce(img.guide_indirect, w, h, false);
+    const std::vector<float> ra           = naive_reduce(a, w, h, false),
+                             rb           = naive_reduce(b, w, h, false),
+                             rv           = naive_reduce(variance, w, h, true);
+    const int r                           = std::max(1, radius / 2);
+    const std::vector<NaiveFit> halves[2] = {naive_half(reduced, ra, rb, rv, r),
+                                             naive_half(reduced, rb, ra, rv, r)};
+    auto taps                             = [](int x, int size) {
         const double position = std::clamp((x + 0.5) / 2 - 0.5, 0.0, double(size - 1));
         const int i0          = int(std::floor(position));
         const double t        = position - i0;
         return std::array<std::pair<int, double>, 2>{
             {{i0, 1 - t}, {std::min(i0 + 1, size - 1), t}}};
     };
+    // One half's estimate of channel c at pixel (x, y), its index i.
+    auto estimate = [&](const std::vector<NaiveFit>& fits, int x, int y, int c,
+                        size_t i) {
+        const double here[2] = {img.guide_direct[i], img.guide_indirect[i]};
+        double sum = 0, total = 0;
+        for (const auto& [ry, wy] : taps(y, reduced.height))
+            for (const auto& [rx, wx] : taps(x, reduced.width)) {
+                const size_t p     = reduced.at(rx, ry, c);
+                const NaiveFit& f  = fits[p];
+                const double gp[2] = {reduced.guide_direct[p], reduced.guide_indirect[p]};
+                double prediction = f.beta[0], m2 = 0;
+                for (size_t j = 0; j < 2; ++j) {
+                    const double d = here[j] - gp[j];
+                    const double spread =
+                        std::max(0.0, f.square[j] - f.mean[j] * f.mean[j]) +
+                        1e-4 * (gp[j] * gp[j] + f.square[j]) + 1e-12;
+                    prediction += f.beta[j + 1] * d;
+                    m2 += (d - f.mean[j]) * (d - f.mean[j]) / spread;
+                }
+                const double weight = wy * wx / (1 + m2);
+                sum += weight * prediction;
+                total += weight;
+            }
+        return sum / total;
+    };
     std::vector<double> out(img.size());
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
             for (int c = 0; c < 3; ++c) {
-                const size_t i       = img.at(x, y, c);
-                const double here[2] = {img.guide_direct[i], img.guide_indirect[i]};
-                double sum = 0, total = 0;
-                for (const auto& [ry, wy] : taps(y, reduced.height))
-                    for (const auto& [rx, wx] : taps(x, reduced.width)) {
-                        const size_t p     = reduced.at(rx, ry, c);
-                        const double gp[2] = {reduced.guide_direct[p],
-                                              reduced.guide_indirect[p]};
-                        double prediction = 0.5 * (from_a[p].beta[0] + from_b[p].beta[0]);
-                        double m2         = 0;
-                        for (size_t j = 0; j < 2; ++j) {
-                            const double d = here[j] - gp[j];
-                            const double slope =
-                                0.5 * (from_a[p].beta[j + 1] + from_b[p].beta[j + 1]);
-                            const double mean =
-                                0.5 * (from_a[p].mean[j] + from_b[p].mean[j]);
-                            const double square =
-                                0.5 * (from_a[p].square[j] + from_b[p].square[j]);
-                            const double spread = std::max(0.0, square - mean * mean) +
-                                                  1e-4 * gp[j] * gp[j] + 1e-12;
-                            prediction += slope * d;
-                            m2 += (d - mean) * (d - mean) / spread;
-                        }
-                        const double weight = wy * wx / (1 + m2);
-                        sum += weight * prediction;
-                        total += weight;
-                    }
-                out[i] = sum / total;
+                const size_t i = img.at(x, y, c);
+                out[i]         = 0.5 * (estimate(halves[0], x, y, c, i) +
+                                estimate(halves[1], x, y, c, i));
             }
     return out;
 }
@@ -425,10 +426,11 @@ TEST_CASE("the volume filter's fit at half resolution matches a naive implementa
 {
     // 23x17 and 9x41: odd sizes, whose last reduced column and row average
     // fewer pixels, and a reduced image narrower than the patch (9x41 is 5
-    // wide). 24x16 with radius 8: a reduced window (9x9) as tall as the
-    // reduced image. 300x6: a reduced image (150 wide) wider than a tile.
-    const Case cases[] = {{23, 17, 2, 0}, {23, 17, 6, 0}, {24, 16, 8, 0},
-                          {9, 41, 4, 0},  {300, 6, 4, 0}, {23, 17, 6, 3}};
+    // wide). 24x16 with radius 8: a reduced window (9x9) taller than the
+    // reduced image (12x8). 300x6: a reduced image (150 wide) wider than a
+    // tile. 1x9: one pixel wide, as the reduction.
+    const Case cases[] = {{23, 17, 2, 0}, {23, 17, 6, 0}, {24, 16, 8, 0}, {9, 41, 4, 0},
+                          {300, 6, 4, 0}, {23, 17, 6, 3}, {1, 9, 2, 0}};
     unsigned seed      = 110;
     for (const Case& c : cases) {
         VolumeImages img = random_images(c.width, c.height, seed++);
@@ -788,9 +790,12 @@ TEST_CASE("the volume filter reports progress and stops when the host asks", "[v
 {
     const VolumeImages img     = random_images(40, 70, 80);
     const FilterPlugin& plugin = volume_plugin();
+    const std::string scale    = GENERATE("1", "2");
+    const std::string select   = GENERATE("0", "1");
+    INFO("scale " << scale << ", select " << select);
     std::string error;
     std::vector<double> params;
-    REQUIRE(plugin.resolve_params({}, params, error));
+    REQUIRE(plugin.resolve_params({{"scale", scale}, {"select", select}}, params, error));
     Light out;
     const LayerImages layers = layers_of(img, out);
     std::vector<double> seen;
