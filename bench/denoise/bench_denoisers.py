@@ -65,8 +65,9 @@ def main():
 
     work = Path(tempfile.mkdtemp(prefix="bench-denoisers-"))
     exr = str(work / "cloud.exr")
-    times = {"render (guides)": [], "render (--no-guides)": [], "volume": [], "gradient": [],
-             "OIDN": []}
+    # "volume:scale=1": the same filter fitted at full resolution (its default below 256^2).
+    times = {"render (guides)": [], "render (--no-guides)": [], "volume": [],
+             "volume:scale=1": [], "gradient": [], "OIDN": []}
     if args.baseline:
         times["volume (baseline)"] = []
     for _ in range(args.reps):
@@ -77,7 +78,7 @@ def main():
         color = np.ascontiguousarray(np.stack([ch[c].pixels for c in "RGB"], -1), np.float32)
     pyoidn.denoise(color, hdr=True, quality="high")  # warm-up: loads the weights
     for _ in range(args.reps):
-        for filt in ("volume", "gradient"):
+        for filt in ("volume", "volume:scale=1", "gradient"):
             times[filt].append(denoise_seconds(exr, filt, args.threads))
         if args.baseline:
             times["volume (baseline)"].append(
@@ -89,7 +90,7 @@ def main():
     print("cloud %s, %d spp, %d threads, %d alternating runs" % (args.res, args.spp, args.threads, args.reps))
     for name, v in times.items():
         med = statistics.median(v)
-        ratio = "  %.2fx OIDN" % (med / oidn) if name.split()[0] in ("volume", "gradient", "OIDN") else ""
+        ratio = "  %.2fx OIDN" % (med / oidn) if name.split()[0].split(":")[0] in ("volume", "gradient", "OIDN") else ""
         print("  %-22s median %.3f s (%.3f-%.3f)%s" % (name, med, min(v), max(v), ratio))
     guides = statistics.median(times["render (guides)"]) - statistics.median(times["render (--no-guides)"])
     print("  guides cost %.2f s of the render" % guides)

@@ -399,9 +399,10 @@ inline void accumulate_rows(const RegressionInputs& in, int width, int y, int dx
 constexpr int kOffsetsPerPass = 4;
 
 /// Adds the terms of the offsets (dx0 + k, dy), k < count <= kOffsetsPerPass,
-/// for row y of the tile [x0, x1): all of them at once where they are all
-/// inside the image, one at a time at the left and right ends where some are
-/// not. Each pixel gets its terms in the order of k either way.
+/// for row y of the tile [x0, x1): all of them at once (if there are three or
+/// four) where they are all inside the image, one at a time at the left and
+/// right ends where some are not, and one at a time if fewer. Each pixel gets
+/// its terms in the order of k either way.
 inline void accumulate_offsets(const RegressionInputs& in, int width, int y, int dx0,
                                int dy, int count, int x0, int x1, size_t stride,
                                const float* const* weights, float* __restrict row_sums,
@@ -418,15 +419,21 @@ inline void accumulate_offsets(const RegressionInputs& in, int width, int y, int
                            row_sums, scratch);
     };
     const int common_lo = lo[0], common_hi = hi[count - 1];
-    if (count < kOffsetsPerPass || common_lo >= common_hi || in.guides.empty()) {
+    if (count < 3 || common_lo >= common_hi || in.guides.empty()) {
         for (int k = 0; k < count; ++k)
             one(k, lo[k], hi[k]);
         return;
     }
     for (int k = 0; k < count; ++k)
         one(k, lo[k], std::min(hi[k], common_lo));
-    accumulate_rows<kOffsetsPerPass>(in, width, y, dx0, dy, x0, common_lo, common_hi,
-                                     stride, weights, row_sums);
+    // Three at once too: every row of a 3x3 window (the half-resolution
+    // path's full-resolution candidate) has three offsets.
+    if (count == kOffsetsPerPass)
+        accumulate_rows<kOffsetsPerPass>(in, width, y, dx0, dy, x0, common_lo, common_hi,
+                                         stride, weights, row_sums);
+    else
+        accumulate_rows<3>(in, width, y, dx0, dy, x0, common_lo, common_hi, stride,
+                           weights, row_sums);
     for (int k = 0; k < count; ++k)
         one(k, std::max(lo[k], common_hi), hi[k]);
 }

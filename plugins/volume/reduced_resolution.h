@@ -11,6 +11,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cassert>
 #include <utility>
 #include <vector>
 
@@ -95,6 +96,36 @@ inline Planes3 apply_local_fits(const LocalFits& fits,
                                 int height, int nthreads)
 {
     const int rw = fits.intercept.width, rh = fits.intercept.height;
+    const size_t guide_count = fits.slope.size();
+    assert(guide_count <= size_t(detail::kMaxGuides));
+    // Per reduced pixel P and channel, what its prediction at a pixel needs,
+    // in one place: with d_j = g_j - g_j(P), y = intercept + sum_j slope_j d_j
+    // and M^2 = sum_j (d_j - mean_j)^2 / spread_j.
+    struct Model {
+        float intercept;
+        float slope[detail::kMaxGuides], guide[detail::kMaxGuides],
+            mean[detail::kMaxGuides], inverse_spread[detail::kMaxGuides];
+    };
+    std::vector<Model> models(size_t(rw) * size_t(rh) * 3);
+    for_each_row(rh, nthreads, [&](int ry) {
+        for (size_t p = size_t(ry) * size_t(rw); p < size_t(ry + 1) * size_t(rw); ++p)
+            for (int c = 0; c < 3; ++c) {
+                Model& m    = models[3 * p + size_t(c)];
+                m.intercept = fits.intercept.c[c][p];
+                for (size_t j = 0; j < guide_count; ++j) {
+                    const double gp     = reduced_guides[j].at(p, c);
+                    const double mean   = fits.offset_mean[j].c[c][p],
+                                 square = fits.offset_square[j].c[c][p];
+                    const double spread = std::max(0.0, square - mean * mean) +
+                                          kRelativeSpreadFloor * (gp * gp + square) +
+                                          kSpreadFloor;
+                    m.slope[j]          = fits.slope[j].c[c][p];
+                    m.guide[j]          = float(gp);
+                    m.mean[j]           = float(mean);
+                    m.inverse_spread[j] = float(1 / spread);
+                }
+            }
+    });
     Planes3 out(width, height, 0);
     std::vector<Taps> columns;
     for (int x = 0; x < width; ++x)
@@ -102,33 +133,35 @@ inline Planes3 apply_local_fits(const LocalFits& fits,
     for_each_row(height, nthreads, [&](int y) {
         const Taps row(y, rh);
         for (int x = 0; x < width; ++x) {
-            const Taps& col                   = columns[size_t(x)];
-            const size_t pixel                = size_t(y) * size_t(width) + size_t(x);
-            const std::pair<int, float> ys[2] = {{row.i0, 1 - row.t}, {row.i1, row.t}};
-            const std::pair<int, float> xs[2] = {{col.i0, 1 - col.t}, {col.i1, col.t}};
+            const Taps& col         = columns[size_t(x)];
+            const size_t pixel      = size_t(y) * size_t(width) + size_t(x);
+            const size_t taps[4]    = {size_t(row.i0) * size_t(rw) + size_t(col.i0),
+                                       size_t(row.i0) * size_t(rw) + size_t(col.i1),
+                                       size_t(row.i1) * size_t(rw) + size_t(col.i0),
+                                       size_t(row.i1) * size_t(rw) + size_t(col.i1)};
+            const float bilinear[4] = {(1 - row.t) * (1 - col.t), (1 - row.t) * col.t,
+                                       row.t * (1 - col.t), row.t * col.t};
             for (int c = 0; c < 3; ++c) {
-                double sum = 0, total = 0;
-                for (const auto& [ry, wy] : ys)
-                    for (const auto& [rx, wx] : xs) {
-                        const size_t p    = size_t(ry) * size_t(rw) + size_t(rx);
-                        double prediction = fits.intercept.c[c][p], m2 = 0;
-                        for (size_t j = 0; j < fits.slope.size(); ++j) {
-                            const float gp      = reduced_guides[j].at(p, c);
-                            const double d      = double(guides[j].at(pixel, c)) - gp;
-                            const double mean   = fits.offset_mean[j].c[c][p];
-                            const double square = fits.offset_square[j].c[c][p];
-                            const double variance =
-                                std::max(0.0, square - mean * mean) +
-                                kRelativeSpreadFloor * (double(gp) * gp + square) +
-                                kSpreadFloor;
-                            prediction += fits.slope[j].c[c][p] * d;
-                            m2 += (d - mean) * (d - mean) / variance;
-                        }
-                        const double weight = double(wy) * wx / (1 + m2);
-                        sum += weight * prediction;
-                        total += weight;
+                float g[detail::kMaxGuides];
+                for (size_t j = 0; j < guide_count; ++j)
+                    g[j] = guides[j].at(pixel, c);
+                double sum = 0, total = 0, plain = 0;
+                for (int k = 0; k < 4; ++k) {
+                    const Model& m   = models[3 * taps[k] + size_t(c)];
+                    float prediction = m.intercept, m2 = 0;
+                    for (size_t j = 0; j < guide_count; ++j) {
+                        const float d = g[j] - m.guide[j], off = d - m.mean[j];
+                        prediction += m.slope[j] * d;
+                        m2 += off * off * m.inverse_spread[j];
                     }
-                out.c[c][pixel] = float(sum / total);
+                    const double weight = bilinear[k] / (1.0 + double(m2));
+                    sum += weight * prediction;
+                    total += weight;
+                    plain += double(bilinear[k]) * prediction;
+                }
+                // Every weight is 0 only where m2 overflows for all four: guides
+                // some 1e13 from every fit's data.
+                out.c[c][pixel] = float(total > 0 ? sum / total : plain);
             }
         }
     });

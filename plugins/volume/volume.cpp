@@ -353,6 +353,9 @@ LocalFits local_fits_of_half(const std::vector<CandidateFits>& fits,
 // fitted at full resolution; windows of 5x5 and 7x7 gave 0.357 and 0.356 for
 // more time; at 400^2 it changes E by under 0.1 %).
 constexpr int kDetailRadius = 1;
+// Its NL-means patches are 3x3: 7x7 ones cost twice the time for no gain
+// (prototype, the same Cloud: E 0.363 with 7x7, 0.364 with 3x3 and 5x5).
+constexpr int kDetailPatchRadius = 1;
 
 /// Filters one light (`full`) on its 2x2 reduction, whose guides are
 /// `reduced_guides`: per half, its local fits blended between the two windows
@@ -385,6 +388,7 @@ bool filter_half_resolution(const LightLayers& full,
     if (select) {
         CrossRegressionSettings detail_settings = settings;
         detail_settings.radii                   = {kDetailRadius};
+        detail_settings.patch_radius            = kDetailPatchRadius;
         std::vector<CandidateFits> detail =
             fit_candidates(full, detail_settings, false, nthreads, progress);
         if (detail.empty()) return false;

@@ -353,6 +353,17 @@ struct Case {
 const Case kCases[] = {{23, 17, 1, 0}, {23, 17, 3, 0}, {23, 17, 8, 0}, {6, 17, 5, 0},
                        {23, 4, 2, 0},  {9, 41, 4, 0},  {23, 17, 3, 4}, {140, 9, 3, 0}};
 
+/// random_images of the case's size, with its columns of zero variance.
+VolumeImages case_images(const Case& c, unsigned seed)
+{
+    VolumeImages img = random_images(c.width, c.height, seed);
+    for (int y = 0; y < c.height; ++y)
+        for (int x = 0; x < c.zero_variance_columns; ++x)
+            for (int ch = 0; ch < 3; ++ch)
+                img.direct_variance[img.at(x, y, ch)] = 0.0f;
+    return img;
+}
+
 // The plugin sums the normal equations in float over at most 391 window
 // terms (the whole 23x17 image), computes the patch distances in float and
 // the weights with an exp2 polynomial of relative error 2.7e-6
@@ -394,11 +405,7 @@ TEST_CASE("the volume filter matches a naive implementation on small random imag
 {
     unsigned seed = 10;
     for (const Case& c : kCases) {
-        VolumeImages img = random_images(c.width, c.height, seed++);
-        for (int y = 0; y < c.height; ++y)
-            for (int x = 0; x < c.zero_variance_columns; ++x)
-                for (int ch = 0; ch < 3; ++ch)
-                    img.direct_variance[img.at(x, y, ch)] = 0.0f;
+        const VolumeImages img = case_images(c, seed++);
         const std::vector<double> direct =
             naive_light(img, img.direct_a, img.direct_b, img.direct_variance, c.radius);
         const std::vector<double> indirect = naive_light(
@@ -433,11 +440,7 @@ TEST_CASE("the volume filter's fit at half resolution matches a naive implementa
                           {300, 6, 4, 0}, {23, 17, 6, 3}, {1, 9, 2, 0}};
     unsigned seed      = 110;
     for (const Case& c : cases) {
-        VolumeImages img = random_images(c.width, c.height, seed++);
-        for (int y = 0; y < c.height; ++y)
-            for (int x = 0; x < c.zero_variance_columns; ++x)
-                for (int ch = 0; ch < 3; ++ch)
-                    img.direct_variance[img.at(x, y, ch)] = 0.0f;
+        const VolumeImages img           = case_images(c, seed++);
         const std::vector<double> direct = naive_reduced_light(
             img, img.direct_a, img.direct_b, img.direct_variance, c.radius);
         const std::vector<double> indirect = naive_reduced_light(
