@@ -357,17 +357,15 @@ constexpr int kDetailRadius = 1;
 // (prototype, the same Cloud: E 0.363 with 7x7, 0.364 with 3x3 and 5x5).
 constexpr int kDetailPatchRadius = 1;
 
-/// Filters one light (`full`) on its 2x2 reduction, whose guides are
-/// `reduced_guides`: per half, its local fits blended between the two windows
-/// and applied at each pixel to the pixel's own guides (apply_local_fits);
-/// with select=1 a full-resolution fit in a 3x3 window (kDetailRadius) as a
-/// second candidate, chosen per pixel where it has the lower estimated error.
-/// Each candidate keeps an estimate per half, so that its error is estimated
-/// against the other half as the windows' are. Into `out`, interleaved RGB.
-bool filter_half_resolution(const LightLayers& full,
-                            const std::vector<InterleavedRGB>& reduced_guides,
-                            const CrossRegressionSettings& settings, bool select,
-                            int nthreads, Progress& progress, float* out)
+/// Each half's estimate of one light (`full`) from the fits on its 2x2
+/// reduction, whose guides are `reduced_guides`: the half's local fits,
+/// blended between the two windows, applied at each pixel to the pixel's own
+/// guides (apply_local_fits). Empty planes if the host asked to stop. The
+/// reduced fits are freed on return, before the full-resolution fit.
+CandidateFits reduced_estimates(const LightLayers& full,
+                                const std::vector<InterleavedRGB>& reduced_guides,
+                                const CrossRegressionSettings& settings, int nthreads,
+                                Progress& progress)
 {
     const int w = full.width, h = full.height;
     const RGBImage a        = reduce_2x2(full.half_a, w, h, false),
@@ -377,14 +375,31 @@ bool filter_half_resolution(const LightLayers& full,
                               b.view(), variance.view(), reduced_guides};
     const std::vector<CandidateFits> windows =
         fit_candidates(reduced, settings, true, nthreads, progress);
-    if (windows.empty()) return false;
+    CandidateFits estimates;
+    if (windows.empty()) return estimates;
     const std::vector<float> larger =
         second_weight(windows, reduced, kHalfResolutionChoice);
-    std::vector<CandidateFits> candidates(1);
     for (size_t half = 0; half < 2; ++half)
-        candidates[0].intercept[half] =
+        estimates.intercept[half] =
             apply_local_fits(local_fits_of_half(windows, larger, reduced, half),
                              reduced_guides, full.guides, w, h, nthreads);
+    return estimates;
+}
+
+/// Filters one light (`full`) on its 2x2 reduction (reduced_estimates); with
+/// select=1 a full-resolution fit in a 3x3 window (kDetailRadius) is a
+/// second candidate, chosen per pixel where it has the lower estimated error.
+/// Each candidate keeps an estimate per half, so that its error is estimated
+/// against the other half as the windows' are. Into `out`, interleaved RGB.
+bool filter_half_resolution(const LightLayers& full,
+                            const std::vector<InterleavedRGB>& reduced_guides,
+                            const CrossRegressionSettings& settings, bool select,
+                            int nthreads, Progress& progress, float* out)
+{
+    std::vector<CandidateFits> candidates;
+    candidates.push_back(
+        reduced_estimates(full, reduced_guides, settings, nthreads, progress));
+    if (progress.stopped()) return false;
     if (select) {
         CrossRegressionSettings detail_settings = settings;
         detail_settings.radii                   = {kDetailRadius};
