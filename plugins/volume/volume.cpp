@@ -353,8 +353,9 @@ LocalFits local_fits_of_half(const std::vector<CandidateFits>& fits,
 // fitted at full resolution; windows of 5x5 and 7x7 gave 0.357 and 0.356 for
 // more time; at 400^2 it changes E by under 0.1 %).
 constexpr int kDetailRadius = 1;
-// Its NL-means patches are 3x3: 7x7 ones cost twice the time for no gain
-// (prototype, the same Cloud: E 0.363 with 7x7, 0.364 with 3x3 and 5x5).
+// Its NL-means patches are 3x3, a fifth of 7x7's box-sum work: in the
+// prototype on the same Cloud, E 0.363 with 7x7 patches, 0.364 with 3x3 and
+// 5x5.
 constexpr int kDetailPatchRadius = 1;
 
 /// Each half's estimate of one light (`full`) from the fits on its 2x2
@@ -432,6 +433,8 @@ int scale_of(const gkd_filter_job* job)
     return std::min(job->width, job->height) >= kReduceFromSide ? 2 : 1;
 }
 
+/// The windows' radii at the fits' resolution, the smaller first (the
+/// choice's weight goes from the first candidate to the second).
 CrossRegressionSettings settings_of(const gkd_filter_job* job, int scale)
 {
     CrossRegressionSettings settings;
