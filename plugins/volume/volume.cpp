@@ -353,7 +353,7 @@ LocalFits local_fits_of_half(const std::vector<CandidateFits>& fits,
 // fitted at full resolution; windows of 5x5 and 7x7 gave 0.357 and 0.356 for
 // more time; at 400^2 it changes E by under 0.1 %).
 constexpr int kDetailRadius = 1;
-// Its NL-means patches are 3x3, a fifth of 7x7's box-sum work: in the
+// Its NL-means patches are 3x3, 6 box-sum adds a pixel against 7x7's 14: in the
 // prototype on the same Cloud, E 0.363 with 7x7 patches, 0.364 with 3x3 and
 // 5x5.
 constexpr int kDetailPatchRadius = 1;
