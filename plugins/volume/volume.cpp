@@ -149,18 +149,24 @@ constexpr ChoiceRadii kFullResolutionChoice{12, 6};
 constexpr ChoiceRadii kHalfResolutionChoice{12, 3};
 
 /// Box mean of radius r along `lines` lines of `length` values each: value i
-/// of line l is at l * across + i * along. Clipped at the ends of a line.
+/// of line l is at l * across + i * along. Clipped at the ends of a line. A
+/// running sum, in double so that it does not drift along a 4K line.
 void box_lines(const std::vector<float>& in, std::vector<float>& out, int lines,
                int length, size_t across, size_t along, int r)
 {
-    for (int l = 0; l < lines; ++l)
+    for (int l = 0; l < lines; ++l) {
+        const float* line = in.data() + size_t(l) * across;
+        float* result     = out.data() + size_t(l) * across;
+        double sum        = 0; // of the values [i - r, i + r] in the line
+        for (int k = 0; k < std::min(r, length); ++k)
+            sum += line[size_t(k) * along];
         for (int i = 0; i < length; ++i) {
-            float s      = 0;
-            const int lo = std::max(0, i - r), hi = std::min(length - 1, i + r);
-            for (int k = lo; k <= hi; ++k)
-                s += in[size_t(l) * across + size_t(k) * along];
-            out[size_t(l) * across + size_t(i) * along] = s / float(hi - lo + 1);
+            if (i + r < length) sum += line[size_t(i + r) * along];
+            if (i - r - 1 >= 0) sum -= line[size_t(i - r - 1) * along];
+            const int count = std::min(length - 1, i + r) - std::max(0, i - r) + 1;
+            result[size_t(i) * along] = float(sum / count);
         }
+    }
 }
 
 /// Separable box mean of radius r over a w x h plane, clipped at the borders.
