@@ -344,6 +344,15 @@ V load_lanes(const float* at)
         return V(at);
 }
 
+template <class V>
+void store_lanes(const V& v, float* at)
+{
+    if constexpr (std::is_same_v<V, float>)
+        *at = v;
+    else
+        v.store(at);
+}
+
 /// accumulate_rows for one channel and G guides: pixels [0, n) of the row
 /// whose own values start at p0 and whose offsets' values start at q0[k].
 template <int N, int G>
@@ -370,10 +379,7 @@ inline void accumulate_channel(const RegressionInputs& in, int c, size_t p0,
             V sum     = load_lanes<V>(at);
             for (int k = 0; k < N; ++k)
                 sum = add(t[k], sum);
-            if constexpr (std::is_same_v<V, float>)
-                *at = sum;
-            else
-                sum.store(at);
+            store_lanes(sum, at);
         };
         int e = 0;
         for (int a = 0; a <= G; ++a)

@@ -78,6 +78,115 @@ struct Taps {
 /// 1 % of the guide's level there (its value at P and the data's RMS offset
 /// from it; more than float's rounding of mean square - mean^2), and 1e-6.
 constexpr double kRelativeSpreadFloor = 1e-4, kSpreadFloor = 1e-12;
+/// M^2 is capped here, so that no weight underflows: a pixel this far from
+/// every fit's data gets the fits' plain bilinear mean.
+constexpr float kMaxLeverage = 1e30f;
+
+namespace detail {
+
+/// One channel's local models at every reduced pixel P, planar, as a
+/// prediction reads them: with d_j = g_j - guide_j(P), y = intercept +
+/// sum_j slope_j d_j and M^2 = sum_j (d_j - mean_j)^2 inverse_spread_j.
+struct ChannelModels {
+    const float* intercept         = nullptr;
+    const float *slope[kMaxGuides] = {}, *mean[kMaxGuides] = {};
+    std::vector<float> guide[kMaxGuides], inverse_spread[kMaxGuides];
+};
+
+/// The reduced rows around one full-resolution row, as offsets of their
+/// first pixels, and their bilinear weights.
+struct RowTaps {
+    size_t rows[2];
+    float weight[2];
+};
+
+/// The estimate at a pixel (lanes of pixels for a vector) whose guides are g,
+/// from the models at columns left and right (lanes left + i, right + i) of
+/// the two reduced rows: the predictions averaged with the bilinear weights,
+/// left_weight and 1 - left_weight across, each over 1 + M^2.
+template <int G, class V>
+inline V predict(const ChannelModels& m, const RowTaps& taps, const V* g, size_t left,
+                 size_t right, float left_weight)
+{
+    V sum(0.0f), total(0.0f);
+    auto add = [&](size_t p, float bilinear) {
+        V prediction = load_lanes<V>(m.intercept + p), m2(0.0f);
+        for (int j = 0; j < G; ++j) {
+            const V d   = g[j] - load_lanes<V>(m.guide[j].data() + p);
+            const V off = d - load_lanes<V>(m.mean[j] + p);
+            prediction += load_lanes<V>(m.slope[j] + p) * d;
+            m2 += off * off * load_lanes<V>(m.inverse_spread[j].data() + p);
+        }
+        using OIIO::simd::min, std::min;
+        const V weight = V(bilinear) / (V(1.0f) + min(m2, V(kMaxLeverage)));
+        sum += weight * prediction;
+        total += weight;
+    };
+    for (int r = 0; r < 2; ++r) {
+        add(taps.rows[r] + left, taps.weight[r] * left_weight);
+        add(taps.rows[r] + right, taps.weight[r] * (1 - left_weight));
+    }
+    return sum / total;
+}
+
+/// Row y of one channel's estimates into `out`. The pixels 2k + 1 and 2k + 2
+/// lie between the reduced columns k and k + 1, at 1/4 and 3/4 of the way
+/// (Taps), so a vector of such pairs reads the models of consecutive reduced
+/// columns. The row's guides are split into its odd and even pixels for it.
+template <int G>
+void predict_row(const ChannelModels& m, const std::vector<InterleavedRGB>& guides, int c,
+                 int y, int width, int rw, int rh, float* out)
+{
+    const Taps row(y, rh);
+    const RowTaps taps{{size_t(row.i0) * size_t(rw), size_t(row.i1) * size_t(rw)},
+                       {1 - row.t, row.t}};
+    // odd[j][k], even[j][k]: guide j at pixels 2k + 1 and 2k; a vector's reach past
+    // the row's end reads zeros, and its results there are not kept.
+    const size_t half = size_t(rw) + kLanes;
+    std::vector<float> odd(G * half, 0.0f), even(G * half, 0.0f);
+    std::vector<float> odd_out(half), even_out(half + 1);
+    const size_t first = size_t(y) * size_t(width);
+    for (int j = 0; j < G; ++j)
+        for (int x = 0; x < width; ++x)
+            (x % 2 ? odd : even)[size_t(j) * half + size_t(x / 2)] =
+                guides[size_t(j)].at(first + size_t(x), c);
+    auto pair = [&](auto lanes, int k) {
+        using V = decltype(lanes);
+        V g_odd[kMaxGuides], g_even[kMaxGuides];
+        for (int j = 0; j < G; ++j) {
+            g_odd[j]  = load_lanes<V>(&odd[size_t(j) * half + size_t(k)]);
+            g_even[j] = load_lanes<V>(&even[size_t(j) * half + size_t(k + 1)]);
+        }
+        // Clamped to the image: at its ends both taps are the same column.
+        const size_t left  = size_t(std::max(k, 0)),
+                     right = size_t(std::min(k + 1, rw - 1));
+        store_lanes(predict<G>(m, taps, g_odd, left, right, 0.75f), &odd_out[size_t(k)]);
+        store_lanes(predict<G>(m, taps, g_even, left, right, 0.25f),
+                    &even_out[size_t(k + 1)]);
+    };
+    // Pair -1 is pixel 0 alone; pairs 0 .. rw - 2 lie inside, where vectors go;
+    // pair rw - 1 has only its pixel 2 rw - 1, if the width is even.
+    auto scalar_pair = [&](int k) {
+        if (k >= 0) {
+            pair(0.0f, k);
+        } else { // pixel 0: the only one of pair -1
+            float g[kMaxGuides];
+            for (int j = 0; j < G; ++j)
+                g[j] = even[size_t(j) * half];
+            even_out[0] = predict<G>(m, taps, g, 0, 0, 0.25f);
+        }
+    };
+    scalar_pair(-1);
+    int k = 0;
+    for (; k + kLanes <= rw - 1; k += kLanes)
+        pair(vfloat(), k);
+    for (; k <= rw - 1; ++k)
+        scalar_pair(k);
+    for (int x = 0; x < width; ++x)
+        out[first + size_t(x)] = x % 2 ? odd_out[size_t(x / 2)] : even_out[size_t(x / 2)];
+}
+
+} // namespace detail
 
 /// The estimate at each pixel of a width x height image from the fits of its
 /// 2x2 reduction (`reduced_guides` there): each of the four reduced pixels P
@@ -96,22 +205,22 @@ inline Planes3 apply_local_fits(const LocalFits& fits,
                                 int height, int nthreads)
 {
     const int rw = fits.intercept.width, rh = fits.intercept.height;
-    const size_t guide_count = fits.slope.size();
-    assert(guide_count <= size_t(detail::kMaxGuides));
-    // Per reduced pixel P and channel, what its prediction at a pixel needs,
-    // in one place: with d_j = g_j - g_j(P), y = intercept + sum_j slope_j d_j
-    // and M^2 = sum_j (d_j - mean_j)^2 / spread_j.
-    struct Model {
-        float intercept;
-        float slope[detail::kMaxGuides], guide[detail::kMaxGuides],
-            mean[detail::kMaxGuides], inverse_spread[detail::kMaxGuides];
-    };
-    std::vector<Model> models(size_t(rw) * size_t(rh) * 3);
+    const size_t guide_count = fits.slope.size(), n = size_t(rw) * size_t(rh);
+    assert(guide_count <= size_t(detail::kMaxGuides) && guides.size() == guide_count);
+    detail::ChannelModels models[3];
+    for (int c = 0; c < 3; ++c) {
+        detail::ChannelModels& m = models[c];
+        m.intercept              = fits.intercept.c[c].data();
+        for (size_t j = 0; j < guide_count; ++j) {
+            m.slope[j] = fits.slope[j].c[c].data();
+            m.mean[j]  = fits.offset_mean[j].c[c].data();
+            m.guide[j].resize(n);
+            m.inverse_spread[j].resize(n);
+        }
+    }
     for_each_row(rh, nthreads, [&](int ry) {
         for (size_t p = size_t(ry) * size_t(rw); p < size_t(ry + 1) * size_t(rw); ++p)
-            for (int c = 0; c < 3; ++c) {
-                Model& m    = models[3 * p + size_t(c)];
-                m.intercept = fits.intercept.c[c][p];
+            for (int c = 0; c < 3; ++c)
                 for (size_t j = 0; j < guide_count; ++j) {
                     const double gp     = reduced_guides[j].at(p, c);
                     const double mean   = fits.offset_mean[j].c[c][p],
@@ -119,49 +228,27 @@ inline Planes3 apply_local_fits(const LocalFits& fits,
                     const double spread = std::max(0.0, square - mean * mean) +
                                           kRelativeSpreadFloor * (gp * gp + square) +
                                           kSpreadFloor;
-                    m.slope[j]          = fits.slope[j].c[c][p];
-                    m.guide[j]          = float(gp);
-                    m.mean[j]           = float(mean);
-                    m.inverse_spread[j] = float(1 / spread);
+                    models[c].guide[j][p]          = float(gp);
+                    models[c].inverse_spread[j][p] = float(1 / spread);
                 }
-            }
     });
     Planes3 out(width, height, 0);
-    std::vector<Taps> columns;
-    for (int x = 0; x < width; ++x)
-        columns.emplace_back(x, rw);
     for_each_row(height, nthreads, [&](int y) {
-        const Taps row(y, rh);
-        for (int x = 0; x < width; ++x) {
-            const Taps& col         = columns[size_t(x)];
-            const size_t pixel      = size_t(y) * size_t(width) + size_t(x);
-            const size_t taps[4]    = {size_t(row.i0) * size_t(rw) + size_t(col.i0),
-                                       size_t(row.i0) * size_t(rw) + size_t(col.i1),
-                                       size_t(row.i1) * size_t(rw) + size_t(col.i0),
-                                       size_t(row.i1) * size_t(rw) + size_t(col.i1)};
-            const float bilinear[4] = {(1 - row.t) * (1 - col.t), (1 - row.t) * col.t,
-                                       row.t * (1 - col.t), row.t * col.t};
-            for (int c = 0; c < 3; ++c) {
-                float g[detail::kMaxGuides];
-                for (size_t j = 0; j < guide_count; ++j)
-                    g[j] = guides[j].at(pixel, c);
-                double sum = 0, total = 0, plain = 0;
-                for (int k = 0; k < 4; ++k) {
-                    const Model& m   = models[3 * taps[k] + size_t(c)];
-                    float prediction = m.intercept, m2 = 0;
-                    for (size_t j = 0; j < guide_count; ++j) {
-                        const float d = g[j] - m.guide[j], off = d - m.mean[j];
-                        prediction += m.slope[j] * d;
-                        m2 += off * off * m.inverse_spread[j];
-                    }
-                    const double weight = bilinear[k] / (1.0 + double(m2));
-                    sum += weight * prediction;
-                    total += weight;
-                    plain += double(bilinear[k]) * prediction;
-                }
-                // Every weight is 0 only where m2 overflows for all four: guides
-                // some 1e13 from every fit's data.
-                out.c[c][pixel] = float(total > 0 ? sum / total : plain);
+        for (int c = 0; c < 3; ++c) {
+            float* plane = out.c[c].data();
+            switch (guide_count) {
+            case 0:
+                detail::predict_row<0>(models[c], guides, c, y, width, rw, rh, plane);
+                break;
+            case 1:
+                detail::predict_row<1>(models[c], guides, c, y, width, rw, rh, plane);
+                break;
+            case 2:
+                detail::predict_row<2>(models[c], guides, c, y, width, rw, rh, plane);
+                break;
+            default:
+                detail::predict_row<3>(models[c], guides, c, y, width, rw, rh, plane);
+                break;
             }
         }
     });
