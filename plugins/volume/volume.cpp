@@ -148,33 +148,45 @@ struct ChoiceRadii {
 constexpr ChoiceRadii kFullResolutionChoice{12, 6};
 constexpr ChoiceRadii kHalfResolutionChoice{12, 3};
 
-/// Box mean of radius r along `lines` lines of `length` values each: value i
-/// of line l is at l * across + i * along. Clipped at the ends of a line. A
-/// running sum, in double so that it does not drift along a 4K line.
-void box_lines(const std::vector<float>& in, std::vector<float>& out, int lines,
-               int length, size_t across, size_t along, int r)
+/// The number of values of [i - r, i + r] inside [0, length).
+int clipped_count(int i, int r, int length)
 {
-    for (int l = 0; l < lines; ++l) {
-        const float* line = in.data() + size_t(l) * across;
-        float* result     = out.data() + size_t(l) * across;
-        double sum        = 0; // of the values [i - r, i + r] in the line
-        for (int k = 0; k < std::min(r, length); ++k)
-            sum += line[size_t(k) * along];
-        for (int i = 0; i < length; ++i) {
-            if (i + r < length) sum += line[size_t(i + r) * along];
-            if (i - r - 1 >= 0) sum -= line[size_t(i - r - 1) * along];
-            const int count = std::min(length - 1, i + r) - std::max(0, i - r) + 1;
-            result[size_t(i) * along] = float(sum / count);
-        }
-    }
+    return std::min(length - 1, i + r) - std::max(0, i - r) + 1;
 }
 
-/// Separable box mean of radius r over a w x h plane, clipped at the borders.
+/// Separable box mean of radius r over a w x h plane, clipped at the borders:
+/// running sums, in double so that they do not drift along a 4K line, and
+/// down the columns all at once, so that the plane is read in memory order.
 std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
 {
-    std::vector<float> tmp(in.size()), out(in.size());
-    box_lines(in, tmp, h, w, size_t(w), 1, r);  // along each row
-    box_lines(tmp, out, w, h, 1, size_t(w), r); // along each column
+    std::vector<float> across(in.size()), out(in.size());
+    for (int y = 0; y < h; ++y) {
+        const float* row = &in[size_t(y) * size_t(w)];
+        double sum       = 0; // of the row's values [x - r, x + r]
+        for (int x = 0; x < std::min(r, w); ++x)
+            sum += row[x];
+        for (int x = 0; x < w; ++x) {
+            if (x + r < w) sum += row[x + r];
+            if (x - r - 1 >= 0) sum -= row[x - r - 1];
+            across[size_t(y) * size_t(w) + size_t(x)] =
+                float(sum / clipped_count(x, r, w));
+        }
+    }
+    std::vector<double> sums(size_t(w), 0.0); // per column, of the rows [y - r, y + r]
+    auto add_row = [&](int y, double sign) {
+        const float* row = &across[size_t(y) * size_t(w)];
+        for (size_t x = 0; x < size_t(w); ++x)
+            sums[x] += sign * row[x];
+    };
+    for (int y = 0; y < std::min(r, h); ++y)
+        add_row(y, 1);
+    for (int y = 0; y < h; ++y) {
+        if (y + r < h) add_row(y + r, 1);
+        if (y - r - 1 >= 0) add_row(y - r - 1, -1);
+        const double count = clipped_count(y, r, h);
+        for (size_t x = 0; x < size_t(w); ++x)
+            out[size_t(y) * size_t(w) + x] = float(sums[x] / count);
+    }
     return out;
 }
 
