@@ -71,10 +71,10 @@ constexpr int square_entry(int a, int b, int guides)
 /// unknowns each: pixel x's entries (num_sums order) are sums[e * stride + x],
 /// and beta[i][x] gets its coefficient i, the intercept and then the slope on
 /// each guide. In double, by LDL^T without pivoting, which is stable because
-/// the system is positive definite: the centre pixel's weight is 1, so the sum
-/// of the weights is at least 1, and the ridge lifts the slopes' diagonal
-/// above the Gram matrix's. One loop over the pixels, its inner loops
-/// unrolled, so that the compiler vectorises it: 6 ns a pixel-channel against
+/// the system is positive definite: the centre pixel's weight is 1 (to 1e-6,
+/// weight_exp2's error), so the sum of the weights is positive, and the ridge
+/// lifts the slopes' diagonal above the Gram matrix's. One loop over the pixels, its
+/// inner loops unrolled, so that the compiler vectorises it: 6 ns a pixel-channel against
 /// 60 for the pivoting solver it replaced, whose output on Cloud at 400^2 it
 /// gives bit for bit.
 template <int M>
@@ -606,7 +606,7 @@ inline void cross_regression_tile(const RegressionInputs& in, int width, int hei
                                       ? &unkept_slopes[size_t(j) * size_t(cols)]
                                       : &fit.slopes[size_t(j)]->c[c][at0];
                 solve_row(channel_sums, stride, cols, guides, s.ridge, beta);
-                // The weights sum to at least 1: the pixel's own is 1.
+                // The weights sum to about 1 at least: the pixel's own is 1 (to 1e-6).
                 const float* total = channel_sums;
                 for (int j = 0; j < int(fit.offset_mean.size()); ++j) {
                     const float* mean = channel_sums + size_t(1 + j) * stride;

@@ -79,10 +79,21 @@ struct Taps {
 /// from it; more than float's rounding of mean square - mean^2), and 1e-6.
 constexpr double kRelativeSpreadFloor = 1e-4, kSpreadFloor = 1e-12;
 /// M^2 is capped here, so that no weight underflows: a pixel this far from
-/// every fit's data gets the fits' plain bilinear mean.
-constexpr float kMaxLeverage = 1e30f;
+/// every fit's data (or whose M^2 is NaN) gets the fits' plain bilinear mean.
+constexpr float kMaxM2 = 1e30f;
 
 namespace detail {
+
+/// min(m2, kMaxM2), and kMaxM2 where m2 is NaN, for one value as for a
+/// vector (whose min returns its second operand where either is NaN).
+inline float capped_m2(float m2)
+{
+    return m2 < kMaxM2 ? m2 : kMaxM2;
+}
+inline vfloat capped_m2(const vfloat& m2)
+{
+    return OIIO::simd::min(m2, vfloat(kMaxM2));
+}
 
 /// One channel's local models at every reduced pixel P, planar, as a
 /// prediction reads them: with d_j = g_j - guide_j(P), y = intercept +
@@ -117,8 +128,7 @@ inline V predict(const ChannelModels& m, const RowTaps& taps, const V* g, size_t
             prediction += load_lanes<V>(m.slope[j] + p) * d;
             m2 += off * off * load_lanes<V>(m.inverse_spread[j].data() + p);
         }
-        using OIIO::simd::min, std::min;
-        const V weight = V(bilinear) / (V(1.0f) + min(m2, V(kMaxLeverage)));
+        const V weight = V(bilinear) / (V(1.0f) + capped_m2(m2));
         sum += weight * prediction;
         total += weight;
     };
@@ -140,16 +150,23 @@ void predict_row(const ChannelModels& m, const std::vector<InterleavedRGB>& guid
     const Taps row(y, rh);
     const RowTaps taps{{size_t(row.i0) * size_t(rw), size_t(row.i1) * size_t(rw)},
                        {1 - row.t, row.t}};
-    // odd[j][k], even[j][k]: guide j at pixels 2k + 1 and 2k; a vector's reach past
-    // the row's end reads zeros, and its results there are not kept.
-    const size_t half = size_t(rw) + kLanes;
+    // odd[j][k], even[j][k]: guide j at pixels 2k + 1 and 2k, and their estimates.
+    // Pair rw - 1 reads and writes one place past the row's pixels (its even
+    // one, 2 rw, is not in the image, nor its odd one if the width is odd).
+    const size_t half = size_t(rw) + 1;
     std::vector<float> odd(G * half, 0.0f), even(G * half, 0.0f);
-    std::vector<float> odd_out(half), even_out(half + 1);
+    std::vector<float> odd_out(half), even_out(half);
     const size_t first = size_t(y) * size_t(width);
     for (int j = 0; j < G; ++j)
         for (int x = 0; x < width; ++x)
             (x % 2 ? odd : even)[size_t(j) * half + size_t(x / 2)] =
                 guides[size_t(j)].at(first + size_t(x), c);
+    // Pixel 0 lies at reduced column 0 (the pair before the first has no other).
+    float g[kMaxGuides];
+    for (int j = 0; j < G; ++j)
+        g[j] = even[size_t(j) * half];
+    even_out[0] = predict<G>(m, taps, g, 0, 0, 0.25f);
+    // Pair k >= 0: lanes k, k + 1, ... for a vector.
     auto pair = [&](auto lanes, int k) {
         using V = decltype(lanes);
         V g_odd[kMaxGuides], g_even[kMaxGuides];
@@ -157,31 +174,18 @@ void predict_row(const ChannelModels& m, const std::vector<InterleavedRGB>& guid
             g_odd[j]  = load_lanes<V>(&odd[size_t(j) * half + size_t(k)]);
             g_even[j] = load_lanes<V>(&even[size_t(j) * half + size_t(k + 1)]);
         }
-        // Clamped to the image: at its ends both taps are the same column.
-        const size_t left  = size_t(std::max(k, 0)),
-                     right = size_t(std::min(k + 1, rw - 1));
+        // Clamped to the image: at its end both taps are the same column.
+        const size_t left = size_t(k), right = size_t(std::min(k + 1, rw - 1));
         store_lanes(predict<G>(m, taps, g_odd, left, right, 0.75f), &odd_out[size_t(k)]);
         store_lanes(predict<G>(m, taps, g_even, left, right, 0.25f),
                     &even_out[size_t(k + 1)]);
     };
-    // Pair -1 is pixel 0 alone; pairs 0 .. rw - 2 lie inside, where vectors go;
-    // pair rw - 1 has only its pixel 2 rw - 1, if the width is even.
-    auto scalar_pair = [&](int k) {
-        if (k >= 0) {
-            pair(0.0f, k);
-        } else { // pixel 0: the only one of pair -1
-            float g[kMaxGuides];
-            for (int j = 0; j < G; ++j)
-                g[j] = even[size_t(j) * half];
-            even_out[0] = predict<G>(m, taps, g, 0, 0, 0.25f);
-        }
-    };
-    scalar_pair(-1);
+    // Vectors for the pairs 0 .. rw - 2, which lie inside the reduced row.
     int k = 0;
     for (; k + kLanes <= rw - 1; k += kLanes)
         pair(vfloat(), k);
     for (; k <= rw - 1; ++k)
-        scalar_pair(k);
+        pair(0.0f, k);
     for (int x = 0; x < width; ++x)
         out[first + size_t(x)] = x % 2 ? odd_out[size_t(x / 2)] : even_out[size_t(x / 2)];
 }

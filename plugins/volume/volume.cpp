@@ -2,6 +2,7 @@
 // each by NL-means weights across the two half buffers and a first-order
 // regression on gkrender's noise-free single- and multiple-scattering guides
 // (as NFOR does with surface features). See docs/denoiser.md.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <mutex>
@@ -154,38 +155,36 @@ int clipped_count(int i, int r, int length)
     return std::min(length - 1, i + r) - std::max(0, i - r) + 1;
 }
 
-/// Separable box mean of radius r over a w x h plane, clipped at the borders:
-/// running sums, in double so that they do not drift along a 4K line, and
-/// down the columns all at once, so that the plane is read in memory order.
+/// Separable box mean of radius r over a w x h plane, clipped at the borders.
+/// Each mean is its 2r + 1 values summed in order, as whole rows of shifted
+/// adds: in memory order and vectorised, and exact where a running sum would
+/// keep a residue of every outlier it passed (an error estimate of 1e12 leaves
+/// 1e-4 in double, as large as a dark region's errors).
 std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
 {
     std::vector<float> across(in.size()), out(in.size());
+    // Along each row, from a copy with r zeros on either side.
+    std::vector<float> padded(size_t(w) + 2 * size_t(r), 0.0f);
     for (int y = 0; y < h; ++y) {
-        const float* row = &in[size_t(y) * size_t(w)];
-        double sum       = 0; // of the row's values [x - r, x + r]
-        for (int x = 0; x < std::min(r, w); ++x)
-            sum += row[x];
-        for (int x = 0; x < w; ++x) {
-            if (x + r < w) sum += row[x + r];
-            if (x - r - 1 >= 0) sum -= row[x - r - 1];
-            across[size_t(y) * size_t(w) + size_t(x)] =
-                float(sum / clipped_count(x, r, w));
-        }
+        std::copy_n(&in[size_t(y) * size_t(w)], w, &padded[size_t(r)]);
+        float* row = &across[size_t(y) * size_t(w)];
+        std::copy_n(padded.data(), w, row);
+        for (int k = 1; k <= 2 * r; ++k)
+            for (int x = 0; x < w; ++x)
+                row[x] += padded[size_t(x + k)];
+        for (int x = 0; x < w; ++x)
+            row[x] /= float(clipped_count(x, r, w));
     }
-    std::vector<double> sums(size_t(w), 0.0); // per column, of the rows [y - r, y + r]
-    auto add_row = [&](int y, double sign) {
-        const float* row = &across[size_t(y) * size_t(w)];
-        for (size_t x = 0; x < size_t(w); ++x)
-            sums[x] += sign * row[x];
-    };
-    for (int y = 0; y < std::min(r, h); ++y)
-        add_row(y, 1);
+    // Down the columns, a row at a time.
     for (int y = 0; y < h; ++y) {
-        if (y + r < h) add_row(y + r, 1);
-        if (y - r - 1 >= 0) add_row(y - r - 1, -1);
-        const double count = clipped_count(y, r, h);
-        for (size_t x = 0; x < size_t(w); ++x)
-            out[size_t(y) * size_t(w) + x] = float(sums[x] / count);
+        const int lo = std::max(0, y - r), hi = std::min(h - 1, y + r);
+        float* row = &out[size_t(y) * size_t(w)];
+        std::copy_n(&across[size_t(lo) * size_t(w)], w, row);
+        for (int k = lo + 1; k <= hi; ++k)
+            for (int x = 0; x < w; ++x)
+                row[x] += across[size_t(k) * size_t(w) + size_t(x)];
+        for (int x = 0; x < w; ++x)
+            row[x] /= float(hi - lo + 1);
     }
     return out;
 }

@@ -108,7 +108,7 @@ struct NaiveFit {
 };
 
 /// The solution of the 3x3 system a beta = rhs after the ridge
-/// solve_coefficients adds to the slopes' diagonal, by Cramer's rule.
+/// solve_row adds to the slopes' diagonal, by Cramer's rule.
 Coefficients ridge_solution(double a[3][3], const double rhs[3])
 {
     for (int i = 1; i < 3; ++i)
