@@ -435,9 +435,10 @@ TEST_CASE("the volume filter's fit at half resolution matches a naive implementa
     // fewer pixels, and a reduced image narrower than the patch (9x41 is 5
     // wide). 24x16 with radius 8: a reduced window (9x9) taller than the
     // reduced image (12x8). 300x6: a reduced image (150 wide) wider than a
-    // tile. 1x9: one pixel wide, as the reduction.
+    // tile, and long enough for whole vectors of pixel pairs. 1x9 and 2x9: one
+    // reduced pixel wide, with one full-resolution pixel and with two.
     const Case cases[] = {{23, 17, 2, 0}, {23, 17, 6, 0}, {24, 16, 8, 0}, {9, 41, 4, 0},
-                          {300, 6, 4, 0}, {23, 17, 6, 3}, {1, 9, 2, 0}};
+                          {300, 6, 4, 0}, {23, 17, 6, 3}, {1, 9, 2, 0},   {2, 9, 2, 0}};
     unsigned seed      = 110;
     for (const Case& c : cases) {
         const VolumeImages img           = case_images(c, seed++);
