@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <climits>
 #include <cstdint>
 #include <cstdlib>
 #include <new>
@@ -77,7 +76,11 @@ void reuse_freed_memory()
 {
 #if defined(__GLIBC__)
     mallopt(M_MMAP_MAX, 0);             // no block gets a mapping of its own
-    mallopt(M_TRIM_THRESHOLD, INT_MAX); // and the heap's free top stays
+    // And the heap's free top stays: -1 turns trimming off (mallopt(3)). A
+    // threshold of INT_MAX, mallopt's largest, is 2 GiB, and the 4K volume
+    // filter frees more than that at the top after its first light: the
+    // second faulted its 2.3 GB in again, and the 4K step ran 1.1x linear.
+    mallopt(M_TRIM_THRESHOLD, -1);
     reusing = true;
 #endif
 }
