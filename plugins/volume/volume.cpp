@@ -335,32 +335,46 @@ bool filter_full_resolution(const LightLayers& in,
     return true;
 }
 
-/// One half's local fits of `reduced`, blended between the candidates by
-/// `weight`. A mixture of the fits' weighted data has the blend of their
-/// means and mean squares.
-LocalFits local_fits_of_half(const std::vector<CandidateFits>& fits,
-                             const std::vector<float>& weight, const LightLayers& reduced,
-                             size_t half)
+/// Keeps one candidate of `fits`: every plane of the first blended towards
+/// the last one's by `weight`, in place, the others dropped. A mixture of the
+/// fits' weighted data has the blend of their means and mean squares. In
+/// place, because fresh memory is slow to fault in: at 4096^2 a half's fits
+/// are 350 MB, and a blend into new planes (with the reduced fits still held)
+/// raised the filter's peak by 0.9 GB.
+void blend_into_first(std::vector<CandidateFits>& fits, const std::vector<float>& weight,
+                      int nthreads)
 {
-    auto blend = [&](auto member, size_t j) {
-        return blend_candidates(fits, weight, reduced,
-                                [&](const CandidateFits& fit, int c, size_t i) {
-                                    return (fit.*member)[half][j].c[c][i];
-                                });
+    CandidateFits &first = fits.front(), &last = fits.back();
+    std::vector<std::pair<Plane*, const Plane*>> planes; // into, towards
+    auto add = [&](Planes3& into, const Planes3& towards) {
+        for (int c = 0; c < 3; ++c)
+            planes.emplace_back(&into.c[c], &towards.c[c]);
     };
-    LocalFits local{blend_candidates(fits, weight, reduced,
-                                     [&](const CandidateFits& fit, int c, size_t i) {
-                                         return fit.intercept[half].c[c][i];
-                                     }),
-                    {},
-                    {},
-                    {}};
-    for (size_t j = 0; j < reduced.guides.size(); ++j) {
-        local.slope.push_back(blend(&CandidateFits::slope, j));
-        local.offset_mean.push_back(blend(&CandidateFits::offset_mean, j));
-        local.offset_square.push_back(blend(&CandidateFits::offset_square, j));
+    for (size_t half = 0; half < 2 && &first != &last; ++half) {
+        add(first.intercept[half], last.intercept[half]);
+        for (size_t j = 0; j < first.slope[half].size(); ++j) {
+            add(first.slope[half][j], last.slope[half][j]);
+            add(first.offset_mean[half][j], last.offset_mean[half][j]);
+            add(first.offset_square[half][j], last.offset_square[half][j]);
+        }
     }
-    return local;
+    for_each_index(
+        int(planes.size()), nthreads,
+        [&](int k) {
+            float* into         = planes[size_t(k)].first->data();
+            const float* toward = planes[size_t(k)].second->data();
+            for (size_t i = 0; i < weight.size(); ++i)
+                into[i] = into[i] + weight[i] * (toward[i] - into[i]);
+        },
+        1);
+    fits.resize(1);
+}
+
+/// One half's local fits, moved out of a candidate's.
+LocalFits take_local_fits(CandidateFits& fit, size_t half)
+{
+    return {std::move(fit.intercept[half]), std::move(fit.slope[half]),
+            std::move(fit.offset_mean[half]), std::move(fit.offset_square[half])};
 }
 
 // The reduction loses what varies within 2x2 pixels and the guides do not
@@ -378,8 +392,8 @@ constexpr int kDetailPatchRadius = 1;
 /// Each half's estimate of one light (`full`) from the fits on its 2x2
 /// reduction, whose guides are `reduced_guides`: the half's local fits,
 /// blended between the two windows, applied at each pixel to the pixel's own
-/// guides (apply_local_fits). Empty planes if the host asked to stop. The
-/// reduced fits are freed on return, before the full-resolution fit.
+/// guides (apply_local_fits). Empty planes if the host asked to stop. Each
+/// half's reduced fits are freed once applied, before the next allocation.
 CandidateFits reduced_estimates(const LightLayers& full,
                                 const std::vector<InterleavedRGB>& reduced_guides,
                                 const CrossRegressionSettings& settings, int nthreads,
@@ -391,16 +405,16 @@ CandidateFits reduced_estimates(const LightLayers& full,
                    variance = reduce_2x2(full.half_variance, w, h, true);
     const LightLayers reduced{a.width,  a.height,        a.view(),
                               b.view(), variance.view(), reduced_guides};
-    const std::vector<CandidateFits> windows =
+    std::vector<CandidateFits> windows =
         fit_candidates(reduced, settings, true, nthreads, progress);
     CandidateFits estimates;
     if (windows.empty()) return estimates;
-    const std::vector<float> larger =
-        second_weight(windows, reduced, kHalfResolutionChoice);
+    blend_into_first(windows, second_weight(windows, reduced, kHalfResolutionChoice),
+                     nthreads);
     for (size_t half = 0; half < 2; ++half)
         estimates.intercept[half] =
-            apply_local_fits(local_fits_of_half(windows, larger, reduced, half),
-                             reduced_guides, full.guides, w, h, nthreads);
+            apply_local_fits(take_local_fits(windows.front(), half), reduced_guides,
+                             full.guides, w, h, nthreads);
     return estimates;
 }
 

@@ -75,7 +75,7 @@ void advise_huge_pages_where_unmapped(char* block, size_t bytes)
 void reuse_freed_memory()
 {
 #if defined(__GLIBC__)
-    mallopt(M_MMAP_MAX, 0);             // no block gets a mapping of its own
+    mallopt(M_MMAP_MAX, 0); // no block gets a mapping of its own
     // And the heap's free top stays: -1 turns trimming off (mallopt(3)). A
     // threshold of INT_MAX, mallopt's largest, is 2 GiB, and the 4K volume
     // filter frees more than that at the top after its first light: the
