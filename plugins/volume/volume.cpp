@@ -159,13 +159,16 @@ int clipped_count(int i, int r, int length)
 /// Each mean is its 2r + 1 values summed in order, as whole rows of shifted
 /// adds: in memory order and vectorised, and exact where a running sum would
 /// keep a residue of every outlier it passed (an error estimate of 1e12 leaves
-/// 1e-4 in double, as large as a dark region's errors).
-std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
+/// 1e-4 in double, as large as a dark region's errors). Rows on `nthreads`
+/// threads: each pass streams its planes once, and at 4096^2 that is
+/// memory-bound.
+std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r,
+                            int nthreads)
 {
     std::vector<float> across(in.size()), out(in.size());
     // Along each row, from a copy with r zeros on either side.
-    std::vector<float> padded(size_t(w) + 2 * size_t(r), 0.0f);
-    for (int y = 0; y < h; ++y) {
+    for_each_row(h, nthreads, [&](int y) {
+        std::vector<float> padded(size_t(w) + 2 * size_t(r), 0.0f);
         std::copy_n(&in[size_t(y) * size_t(w)], w, &padded[size_t(r)]);
         float* row = &across[size_t(y) * size_t(w)];
         std::copy_n(padded.data(), w, row);
@@ -174,9 +177,9 @@ std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
                 row[x] += padded[size_t(x + k)];
         for (int x = 0; x < w; ++x)
             row[x] /= float(clipped_count(x, r, w));
-    }
+    });
     // Down the columns, a row at a time.
-    for (int y = 0; y < h; ++y) {
+    for_each_row(h, nthreads, [&](int y) {
         const int lo = std::max(0, y - r), hi = std::min(h - 1, y + r);
         float* row = &out[size_t(y) * size_t(w)];
         std::copy_n(&across[size_t(lo) * size_t(w)], w, row);
@@ -185,7 +188,7 @@ std::vector<float> box_blur(const std::vector<float>& in, int w, int h, int r)
                 row[x] += across[size_t(k) * size_t(w) + size_t(x)];
         for (int x = 0; x < w; ++x)
             row[x] /= float(hi - lo + 1);
-    }
+    });
     return out;
 }
 
@@ -209,35 +212,38 @@ struct CandidateFits {
 /// estimate against B's values and B's against A's, less the halves' own
 /// variance (an estimate independent of a half's noise), summed over channels.
 std::vector<float> estimated_error(const CandidateFits& fit, const LightLayers& in,
-                                   int radius)
+                                   int radius, int nthreads)
 {
     const Planes3 &of_a = fit.intercept[0], &of_b = fit.intercept[1];
     std::vector<float> e(in.pixels());
-    for (size_t i = 0; i < e.size(); ++i) {
-        float sum = 0;
-        for (int c = 0; c < 3; ++c) {
-            const float da = of_a.c[c][i] - in.half_b.at(i, c);
-            const float db = of_b.c[c][i] - in.half_a.at(i, c);
-            sum += 0.5f * (da * da + db * db) - in.half_variance.at(i, c);
+    for_each_row(in.height, nthreads, [&](int y) {
+        const size_t end = size_t(y + 1) * size_t(in.width);
+        for (size_t i = size_t(y) * size_t(in.width); i < end; ++i) {
+            float sum = 0;
+            for (int c = 0; c < 3; ++c) {
+                const float da = of_a.c[c][i] - in.half_b.at(i, c);
+                const float db = of_b.c[c][i] - in.half_a.at(i, c);
+                sum += 0.5f * (da * da + db * db) - in.half_variance.at(i, c);
+            }
+            e[i] = sum;
         }
-        e[i] = sum;
-    }
-    return box_blur(e, in.width, in.height, radius);
+    });
+    return box_blur(e, in.width, in.height, radius, nthreads);
 }
 
 /// Per pixel, the weight of the second of two candidates: the fraction of
 /// its neighbourhood where its estimated error is the lower one. 0 everywhere
 /// with one candidate.
 std::vector<float> second_weight(const std::vector<CandidateFits>& fits,
-                                 const LightLayers& in, ChoiceRadii radii)
+                                 const LightLayers& in, ChoiceRadii radii, int nthreads)
 {
     if (fits.size() != 2) return std::vector<float>(in.pixels(), 0.0f);
-    const std::vector<float> first_error  = estimated_error(fits[0], in, radii.error);
-    const std::vector<float> second_error = estimated_error(fits[1], in, radii.error);
-    std::vector<float> second(first_error.size());
+    const std::vector<float> first_error =
+        estimated_error(fits[0], in, radii.error, nthreads);
+    std::vector<float> second = estimated_error(fits[1], in, radii.error, nthreads);
     for (size_t i = 0; i < second.size(); ++i)
-        second[i] = second_error[i] < first_error[i] ? 1.0f : 0.0f;
-    return box_blur(second, in.width, in.height, radii.choice);
+        second[i] = second[i] < first_error[i] ? 1.0f : 0.0f;
+    return box_blur(second, in.width, in.height, radii.choice, nthreads);
 }
 
 /// Fits both halves, each weighted by the other, for each window radius in
@@ -288,36 +294,27 @@ std::vector<CandidateFits> fit_candidates(const LightLayers& in,
     return fits;
 }
 
-/// Per pixel and channel, value(fit, c, i) of the first candidate blended
-/// towards the last one's by `weight`.
-template <class Value>
-Planes3 blend_candidates(const std::vector<CandidateFits>& fits,
-                         const std::vector<float>& weight, const LightLayers& in,
-                         const Value& value)
+/// Writes into `out`, interleaved RGB, each candidate's estimate (the mean of
+/// its two halves') of the first candidate blended towards the last one's by
+/// `weight`, by rows on `nthreads` threads.
+void write_blended_estimates(const std::vector<CandidateFits>& fits,
+                             const std::vector<float>& weight, const LightLayers& in,
+                             int nthreads, float* out)
 {
-    Planes3 out(in.width, in.height, 0);
+    auto mean_of_halves = [](const CandidateFits& fit, int c, size_t i) {
+        return 0.5f * (fit.intercept[0].c[c][i] + fit.intercept[1].c[c][i]);
+    };
     const CandidateFits &first = fits.front(), &last = fits.back();
-    for (int c = 0; c < 3; ++c)
-        for (size_t i = 0; i < in.pixels(); ++i) {
-            const float first_value = value(first, c, i), last_value = value(last, c, i);
-            out.c[c][i] = first_value + weight[i] * (last_value - first_value);
-        }
-    return out;
-}
-
-/// A candidate's estimate: the mean of its two halves'.
-float mean_of_halves(const CandidateFits& fit, int c, size_t i)
-{
-    return 0.5f * (fit.intercept[0].c[c][i] + fit.intercept[1].c[c][i]);
-}
-
-/// Writes planar RGB `planes` into `out`, interleaved RGB.
-void interleave(const Planes3& planes, float* out)
-{
-    const size_t n = size_t(planes.width) * size_t(planes.height);
-    for (size_t i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c)
-            out[3 * i + size_t(c)] = planes.c[c][i];
+    for_each_row(in.height, nthreads, [&](int y) {
+        const size_t end = size_t(y + 1) * size_t(in.width);
+        for (size_t i = size_t(y) * size_t(in.width); i < end; ++i)
+            for (int c = 0; c < 3; ++c) {
+                const float first_value = mean_of_halves(first, c, i),
+                            last_value  = mean_of_halves(last, c, i);
+                out[3 * i + size_t(c)] =
+                    first_value + weight[i] * (last_value - first_value);
+            }
+    });
 }
 
 /// Filters one light at full resolution into `out` (interleaved RGB): the
@@ -329,9 +326,9 @@ bool filter_full_resolution(const LightLayers& in,
     const std::vector<CandidateFits> fits =
         fit_candidates(in, settings, false, nthreads, progress);
     if (fits.empty()) return false;
-    interleave(blend_candidates(fits, second_weight(fits, in, kFullResolutionChoice), in,
-                                mean_of_halves),
-               out);
+    write_blended_estimates(fits,
+                            second_weight(fits, in, kFullResolutionChoice, nthreads), in,
+                            nthreads, out);
     return true;
 }
 
@@ -409,7 +406,8 @@ CandidateFits reduced_estimates(const LightLayers& full,
         fit_candidates(reduced, settings, true, nthreads, progress);
     CandidateFits estimates;
     if (windows.empty()) return estimates;
-    blend_into_first(windows, second_weight(windows, reduced, kHalfResolutionChoice),
+    blend_into_first(windows,
+                     second_weight(windows, reduced, kHalfResolutionChoice, nthreads),
                      nthreads);
     for (size_t half = 0; half < 2; ++half)
         estimates.intercept[half] =
@@ -441,10 +439,9 @@ bool filter_half_resolution(const LightLayers& full,
         if (detail.empty()) return false;
         candidates.push_back(std::move(detail.front()));
     }
-    interleave(blend_candidates(candidates,
-                                second_weight(candidates, full, kFullResolutionChoice),
-                                full, mean_of_halves),
-               out);
+    write_blended_estimates(
+        candidates, second_weight(candidates, full, kFullResolutionChoice, nthreads),
+        full, nthreads, out);
     return true;
 }
 
