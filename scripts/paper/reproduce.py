@@ -410,15 +410,17 @@ def scaling_inputs(tools, src, sizes, folder):
     return paths
 
 
-def run_scaling(tools, inputs, filters, reps, do_oidn, tmp, reps_big=1, big=2000):
+def run_scaling(tools, inputs, filters, reps, do_oidn, tmp):
     """Time and peak memory of gkdenoise --denoise per filter, and of OIDN (beauty), per input size.
     gkdenoise: the --runstats '--denoise took' line of the normal (mask rule) run, minimum of reps runs
-    (reps_big at sizes above big), each under /usr/bin/time -v for its peak RSS (the maximum is kept).
+    at every size (the per-pixel ratios compare sizes, so each takes the same estimator: one run at
+    4096^2 against the minimum of three at 400^2 biased them up; the 4K volume step took 27.6-31.1 s
+    in one afternoon), each under /usr/bin/time -v for its peak RSS (the maximum is kept).
     OIDN: in-process wall time after a warm-up call (minimum as above), and the peak RSS of a child
     process that loads the beauty (from an .npy in tmp) and runs one call."""
     out = {}
     for n, path in sorted(inputs.items()):
-        r = reps if n <= big else reps_big
+        r = reps
         row = {"reps": r}
         for f in filters:
             mod = "--denoise:filter=" + (VOLUME if f == VOLUME else "%s:radius=6:%s" % (f, modifiers(PAPER_PARAMS[f])))
