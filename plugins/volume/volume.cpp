@@ -294,9 +294,9 @@ std::vector<CandidateFits> fit_candidates(const LightLayers& in,
     return fits;
 }
 
-/// Writes into `out`, interleaved RGB, each candidate's estimate (the mean of
-/// its two halves') of the first candidate blended towards the last one's by
-/// `weight`, by rows on `nthreads` threads.
+/// Writes into `out`, interleaved RGB, the first candidate's estimate (the
+/// mean of its two halves') blended towards the last one's by `weight`; by
+/// rows on `nthreads` threads.
 void write_blended_estimates(const std::vector<CandidateFits>& fits,
                              const std::vector<float>& weight, const LightLayers& in,
                              int nthreads, float* out)
