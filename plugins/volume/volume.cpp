@@ -341,13 +341,14 @@ bool filter_full_resolution(const LightLayers& in,
 void blend_into_first(std::vector<CandidateFits>& fits, const std::vector<float>& weight,
                       int nthreads)
 {
+    if (fits.size() < 2) return;
     CandidateFits &first = fits.front(), &last = fits.back();
     std::vector<std::pair<Plane*, const Plane*>> planes; // into, towards
     auto add = [&](Planes3& into, const Planes3& towards) {
         for (int c = 0; c < 3; ++c)
             planes.emplace_back(&into.c[c], &towards.c[c]);
     };
-    for (size_t half = 0; half < 2 && &first != &last; ++half) {
+    for (size_t half = 0; half < 2; ++half) {
         add(first.intercept[half], last.intercept[half]);
         for (size_t j = 0; j < first.slope[half].size(); ++j) {
             add(first.slope[half][j], last.slope[half][j]);

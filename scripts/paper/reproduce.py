@@ -420,12 +420,11 @@ def run_scaling(tools, inputs, filters, reps, do_oidn, tmp):
     process that loads the beauty (from an .npy in tmp) and runs one call."""
     out = {}
     for n, path in sorted(inputs.items()):
-        r = reps
-        row = {"reps": r}
+        row = {"reps": reps}
         for f in filters:
             mod = "--denoise:filter=" + (VOLUME if f == VOLUME else "%s:radius=6:%s" % (f, modifiers(PAPER_PARAMS[f])))
             ts, mems = [], []
-            for _ in range(r):
+            for _ in range(reps):
                 txt, mem = time_v([tools.denoise, "-q", "--runstats", "--threads", str(tools.threads), str(path), mod])
                 ts.append(denoise_time(txt))
                 mems.append(mem)
@@ -436,7 +435,7 @@ def run_scaling(tools, inputs, filters, reps, do_oidn, tmp):
             color = np.ascontiguousarray(exr_read(path, ["R", "G", "B"]))
             pyoidn.denoise(color, hdr=True, quality="high")   # warm-up at this size
             ts = []
-            for _ in range(r):
+            for _ in range(reps):
                 t0 = time.perf_counter()
                 pyoidn.denoise(color, hdr=True, quality="high")
                 ts.append(time.perf_counter() - t0)
