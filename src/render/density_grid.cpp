@@ -115,6 +115,24 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
     build_minorants(grid);
 }
 
+void DensityGrid::check_cell_count(const openvdb::FloatGrid& grid) const
+{
+    const double cells = double(cell_count_[0]) * cell_count_[1] * cell_count_[2];
+    if (cells <= double(kMostCells)) return;
+    const openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
+    const openvdb::Coord extent     = active.dim();
+    throw std::runtime_error(format(
+        "grid '{}' has active voxels or tiles across {} x {} x {} voxels (from {} to "
+        "{}), "
+        "which needs {:.3g} majorant cells of {}^3 voxels ({:.1f} GB); gkrender renders "
+        "at most {:.0f} million cells (about 4096 x 4096 x 2048 voxels): deactivate the "
+        "far voxels or tiles (a large active tile counts in full), or resample the grid "
+        "coarser",
+        grid.getName(), extent.x(), extent.y(), extent.z(), active.min().asVec3i(),
+        active.max().asVec3i(), cells, kCellSize, cells * kBytesPerCell / 1e9,
+        double(kMostCells) / 1e6));
+}
+
 void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
 {
     // Cells cover the index bounds plus one voxel of slack on each side, so a
@@ -129,6 +147,7 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
         cell_min_[a]   = floor_div(lo[a], kCellSize);
         cell_count_[a] = floor_div(hi[a], kCellSize) - cell_min_[a] + 1;
     }
+    check_cell_count(grid);
     cells_.assign(size_t(cell_count_[0]) * cell_count_[1] * cell_count_[2],
                   CellBounds{0.0f, std::max(0.0f, grid.background())});
 
@@ -179,6 +198,45 @@ void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
         if (*tile > 0) raise(tile.getBoundingBox(), *tile);
 }
 
+namespace {
+
+/// The least value of `grid` over the voxel box `box`. A part of the box in a
+/// tile or in the background (no leaf there) holds one value, read once: a
+/// cell inside an active tile costs 27 probes, not a thousand lookups.
+template <typename Accessor>
+float least_value(const Accessor& accessor, const openvdb::CoordBBox& box, float bound)
+{
+    constexpr int kLeaf = DensityGrid::kCellSize;
+    float lowest        = bound;
+    const openvdb::Coord first(floor_div(box.min().x(), kLeaf),
+                               floor_div(box.min().y(), kLeaf),
+                               floor_div(box.min().z(), kLeaf));
+    const openvdb::Coord last(floor_div(box.max().x(), kLeaf),
+                              floor_div(box.max().y(), kLeaf),
+                              floor_div(box.max().z(), kLeaf));
+    for (int bz = first.z(); bz <= last.z(); ++bz)
+        for (int by = first.y(); by <= last.y(); ++by)
+            for (int bx = first.x(); bx <= last.x(); ++bx) {
+                if (lowest <= 0) return lowest;
+                const openvdb::Coord origin(bx * kLeaf, by * kLeaf, bz * kLeaf);
+                const auto* leaf = accessor.probeConstLeaf(origin);
+                if (!leaf) {
+                    lowest = std::min(lowest, accessor.getValue(origin));
+                    continue;
+                }
+                openvdb::CoordBBox part(origin, origin.offsetBy(kLeaf - 1));
+                part.intersect(box);
+                for (int z = part.min().z(); z <= part.max().z(); ++z)
+                    for (int y = part.min().y(); y <= part.max().y(); ++y)
+                        for (int x = part.min().x(); x <= part.max().x(); ++x)
+                            lowest =
+                                std::min(lowest, leaf->getValue(openvdb::Coord(x, y, z)));
+            }
+    return lowest;
+}
+
+} // namespace
+
 void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
 {
     // The same support as the majorants, voxels 8c-1 .. 8c+8: trilinear
@@ -194,16 +252,13 @@ void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
                     CellBounds& cell =
                         cells_[size_t(cz) * slab + size_t(cy) * row + size_t(cx)];
                     if (cell.majorant <= 0) continue;
-                    openvdb::Coord origin((cx + cell_min_[0]) * kCellSize,
-                                          (cy + cell_min_[1]) * kCellSize,
-                                          (cz + cell_min_[2]) * kCellSize);
-                    float lowest = cell.majorant;
-                    for (int k = -1; k <= kCellSize && lowest > 0; ++k)
-                        for (int j = -1; j <= kCellSize; ++j)
-                            for (int i = -1; i <= kCellSize; ++i)
-                                lowest = std::min(
-                                    lowest, accessor.getValue(origin.offsetBy(i, j, k)));
-                    cell.minorant = std::max(0.0f, lowest);
+                    const openvdb::Coord origin((cx + cell_min_[0]) * kCellSize,
+                                                (cy + cell_min_[1]) * kCellSize,
+                                                (cz + cell_min_[2]) * kCellSize);
+                    const openvdb::CoordBBox support(origin.offsetBy(-1),
+                                                     origin.offsetBy(kCellSize));
+                    cell.minorant =
+                        std::max(0.0f, least_value(accessor, support, cell.majorant));
                 }
     });
 }

@@ -47,6 +47,14 @@ public:
     /// NanoVDB's HDDA walks natively.
     static constexpr int kCellLog2 = 3;
     static constexpr int kCellSize = 1 << kCellLog2;
+    /// The cell table spans the active bounding box, however sparse: a tiny
+    /// file with one huge active tile, or two far-apart voxels, would take
+    /// unbounded memory and time. 2^27 cells (1.6 GB with the surface mask's
+    /// slots) is ten times what Disney's cloud at full resolution (1987 x
+    /// 1351 x 2449 voxels) needs.
+    static constexpr size_t kMostCells = size_t(1) << 27;
+    /// The bytes a cell costs: its bounds here, its slot in the SurfaceMask.
+    static constexpr double kBytesPerCell = 12;
 
     /// Converts `grid`; throws std::runtime_error on a grid that cannot be
     /// rendered (empty, negative densities).
@@ -101,6 +109,8 @@ public:
     const CellBounds& cell_bounds_at(size_t index) const { return cells_[index]; }
 
 private:
+    /// Throws where the table would pass kMostCells.
+    void check_cell_count(const openvdb::FloatGrid& grid) const;
     void build_majorants(const openvdb::FloatGrid& grid);
     void build_minorants(const openvdb::FloatGrid& grid);
 

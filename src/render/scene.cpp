@@ -746,8 +746,14 @@ Scene make_scene(const SceneDesc& desc)
         openvdb::FloatGrid::Ptr grid = m.grid_data;
         try {
             if (!grid) grid = read_density_grid(m.vdb_path, m.grid);
-            grid         = placed_in_world(grid, m.transform);
-            auto density = std::make_shared<DensityGrid>(*grid);
+            grid = placed_in_world(grid, m.transform);
+            std::shared_ptr<DensityGrid> density;
+            try {
+                density = std::make_shared<DensityGrid>(*grid);
+            } catch (const std::runtime_error& e) {
+                throw SceneError(
+                      format("{}: {}", m.grid_data ? desc.name : m.vdb_path, e.what()));
+            }
             check_optical_depth(desc, m.density_scale * density->max_density(),
                                   density->world_bounds());
             return GridMedium(density, m.density_scale, m.albedo, m.g, m.surface_density);

@@ -44,16 +44,23 @@ bool any_set(const SurfaceMask::Cell& cell)
 } // namespace
 
 SurfaceMask::SurfaceMask(std::shared_ptr<const DensityGrid> grid, float threshold)
-    : grid_(std::move(grid)), slot_of_cell_(grid_->cell_count(), -1)
+    : grid_(std::move(grid)), slot_of_cell_(grid_->cell_count(), kNone)
 {
     all_set_.words.fill(~uint64_t(0));
     // The majorant bounds every corner value of the cell's voxels: only cells
     // it lets through are built, in parallel, a block at a time (so that the
     // candidates' bits never take much more memory than the mask's own).
+    // A cell whose minorant reaches the threshold has every bit set (the
+    // minorant bounds every corner value): it shares all_set_, so a dense
+    // region or a large active tile costs a slot per cell, not 64 bytes.
     std::vector<size_t> candidates;
-    for (size_t index = 0; index < grid_->cell_count(); ++index)
-        if (grid_->cell_bounds_at(index).majorant >= threshold)
+    for (size_t index = 0; index < grid_->cell_count(); ++index) {
+        const DensityGrid::CellBounds& bounds = grid_->cell_bounds_at(index);
+        if (bounds.minorant >= threshold)
+            slot_of_cell_[index] = kAllSet;
+        else if (bounds.majorant >= threshold)
             candidates.push_back(index);
+    }
     constexpr size_t kBlock = 1 << 16;
     std::vector<Cell> built;
     for (size_t first = 0; first < candidates.size(); first += kBlock) {

@@ -50,12 +50,15 @@ public:
         const int64_t index = grid_->cell_index(cell_origin);
         if (index < 0) return &all_set_;
         const int32_t slot = slot_of_cell_[size_t(index)];
+        if (slot == kAllSet) return &all_set_;
         return slot < 0 ? nullptr : &cells_[size_t(slot)];
     }
 
 private:
+    static constexpr int32_t kNone = -1, kAllSet = -2;
+
     std::shared_ptr<const DensityGrid> grid_; // for its cell numbering
-    std::vector<int32_t> slot_of_cell_;       // per cell: index into cells_, or -1
+    std::vector<int32_t> slot_of_cell_; // per cell: index into cells_, kNone or kAllSet
     std::vector<Cell> cells_;
     Cell all_set_;
 };

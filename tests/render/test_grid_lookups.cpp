@@ -29,6 +29,19 @@ nanovdb::Vec3f random_index_point(const DensityGrid& grid, Rng& rng, float margi
     return p;
 }
 
+/// A cube stored as tiles of every size (the 128^3 tiles of internal nodes
+/// too), with a few voxels of other values inside it, which make leaves.
+openvdb::FloatGrid::Ptr cube_of_tiles_with_leaves()
+{
+    auto vdb      = test::constant_cube_grid(-130, 140, 0.01f, 0.7f);
+    auto accessor = vdb->getAccessor();
+    accessor.setValueOn(openvdb::Coord(5, 6, 7), 0.05f);
+    accessor.setValueOn(openvdb::Coord(64, 0, -64), 2.0f);
+    accessor.setValueOn(openvdb::Coord(-130, 140, 8), 0.0f);
+    accessor.setValueOff(openvdb::Coord(100, 100, 100), 0.3f);
+    return vdb;
+}
+
 } // namespace
 
 TEST_CASE("the leaf-reading trilinear sampler equals NanoVDB's sampler bit for bit")
@@ -173,8 +186,8 @@ TEST_CASE("the parallel cell bounds equal a naive per-cell scan of their voxels"
     // smallest, found here cell by cell on the OpenVDB grid. The cube's fill
     // is stored as tiles above the leaf level, the cloud's as leaves.
     for (const openvdb::FloatGrid::Ptr& vdb :
-         {make_builtin_grid("cloud", 40),
-          test::constant_cube_grid(-20, 43, 0.05f, 0.7f)}) {
+         {make_builtin_grid("cloud", 40), test::constant_cube_grid(-20, 43, 0.05f, 0.7f),
+          cube_of_tiles_with_leaves()}) {
         const DensityGrid grid(*vdb);
         const auto accessor = vdb->getConstAccessor();
         constexpr int n     = DensityGrid::kCellSize;
@@ -195,4 +208,61 @@ TEST_CASE("the parallel cell bounds equal a naive per-cell scan of their voxels"
             REQUIRE(bounds.minorant == (highest > 0 ? std::max(0.0f, lowest) : 0.0f));
         }
     }
+}
+
+TEST_CASE("the surface mask's bits equal a naive scan of each voxel's corners")
+{
+    // A voxel's bit is set when the largest of its eight corner values
+    // reaches the threshold; cells that are wholly above it share one cell of
+    // set bits, cells wholly below it have none.
+    const float threshold = 0.1f;
+    for (const openvdb::FloatGrid::Ptr& vdb :
+         {make_builtin_grid("cloud", 40), cube_of_tiles_with_leaves()}) {
+        auto grid = std::make_shared<DensityGrid>(*vdb);
+        SurfaceMask mask(grid, threshold);
+        const auto accessor = vdb->getConstAccessor();
+        constexpr int n     = DensityGrid::kCellSize;
+        size_t set = 0, clear = 0;
+        for (size_t index = 0; index < grid->cell_count(); ++index) {
+            const nanovdb::Coord o        = grid->cell_origin(index);
+            const SurfaceMask::Cell* cell = mask.cell(o);
+            for (int k = 0; k < n; ++k)
+                for (int j = 0; j < n; ++j)
+                    for (int i = 0; i < n; ++i) {
+                        float corner_max = 0;
+                        for (int c = 0; c < 8; ++c)
+                            corner_max =
+                                std::max(corner_max, accessor.getValue(openvdb::Coord(
+                                                         o[0] + i + (c & 1),
+                                                         o[1] + j + ((c >> 1) & 1),
+                                                         o[2] + k + (c >> 2))));
+                        const nanovdb::Coord voxel(o[0] + i, o[1] + j, o[2] + k);
+                        const bool expected = corner_max >= threshold;
+                        const bool flagged  = cell && cell->test(voxel);
+                        if (flagged != expected)
+                            FAIL("voxel " << voxel[0] << "," << voxel[1] << ","
+                                          << voxel[2] << ": corner max " << corner_max
+                                          << ", flagged " << flagged);
+                        (expected ? set : clear)++;
+                    }
+        }
+        REQUIRE(set > 1000);
+        REQUIRE(clear > 1000);
+    }
+}
+
+TEST_CASE("a grid whose active box needs too many majorant cells is refused at once")
+{
+    // An active 8192^3 tile is a file of a few hundred bytes; its cell table
+    // would take 13 GB. The refusal names the extent and the limit.
+    auto tile = test::constant_cube_grid(0, 8191, 0.001f, 1.0f);
+    CHECK_THROWS_WITH(DensityGrid(*tile),
+                      Catch::Contains("8192 x 8192 x 8192 voxels") &&
+                          Catch::Contains("at most 134 million cells"));
+    // Two far-apart voxels: the same limit, not std::bad_alloc.
+    auto far      = openvdb::FloatGrid::create(0.0f);
+    auto accessor = far->getAccessor();
+    accessor.setValueOn(openvdb::Coord(0, 0, 0), 1.0f);
+    accessor.setValueOn(openvdb::Coord(100000, 100000, 100000), 1.0f);
+    CHECK_THROWS_WITH(DensityGrid(*far), Catch::Contains("majorant cells"));
 }
