@@ -12,8 +12,10 @@
 
 #include "cli/commands.h"
 #include "common/atomic_output.h"
+#include "common/echo.h"
 #include "common/frames.h"
 #include "common/image_check.h"
+#include "common/input_file.h"
 #include "common/parallel_chunks.h"
 #include "common/peak_memory.h"
 #include "common/spelling.h"
@@ -51,6 +53,9 @@ bool Session::read_file(const std::string& filename, int token, StackImage& imag
 
 bool Session::read_header(const std::string& filename, int token, StackImage& image)
 {
+    if (Filesystem::exists(filename))
+        if (const std::string why = not_a_regular_file(filename); !why.empty())
+            return fail(token, format("cannot read '{}': it {}", echoed(filename), why));
     auto buf = std::make_shared<ImageBuf>(filename);
     // An image that cannot fit is refused with the figure, not std::bad_alloc.
     if (buf->init_spec(filename, 0, 0)) {
@@ -226,10 +231,12 @@ const ColorContext* Session::color(int token)
 {
     std::string path = ColorContext::choose_config_path(options.colorconfig);
     if (color_ && colorconfig_loaded_ == path) return color_.get();
+    if (!color_ && colorconfig_refused_ == path) return nullptr;
     std::string error;
     color_ = ColorContext::load(path, error);
     oiio_color_.reset();
-    colorconfig_loaded_ = color_ ? path : "";
+    colorconfig_loaded_  = color_ ? path : "";
+    colorconfig_refused_ = color_ ? "" : path;
     if (!color_) fail(token, error);
     return color_.get();
 }

@@ -121,6 +121,7 @@ private:
 
     std::vector<std::string> args_; // as given, for error marking
     std::string colorconfig_loaded_;
+    std::string colorconfig_refused_; // reported once, not at every colour step
     std::unique_ptr<ColorContext> color_;
     std::unique_ptr<OIIO::ColorConfig> oiio_color_;
     std::unique_ptr<PluginRegistry> plugins_;

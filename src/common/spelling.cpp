@@ -25,6 +25,10 @@ int edit_distance(std::string_view a, std::string_view b)
 std::string closest_spelling(std::string_view word,
                              const std::vector<std::string>& candidates)
 {
+    // No name of ours is this long: a word of a gigabyte is no typo, and its
+    // distances would take minutes.
+    constexpr size_t kLongestTypo = 1024;
+    if (word.size() > kLongestTypo) return {};
     std::string best;
     int best_distance = std::max<int>(2, int(word.size()) / 3) + 1;
     for (const std::string& c : candidates) {

@@ -8,6 +8,8 @@
 #include <OpenImageIO/strutil.h>
 #include <OpenImageIO/sysutil.h>
 
+#include "common/echo.h"
+#include "common/input_file.h"
 #include "common/parallel_chunks.h"
 #include "common/spelling.h"
 
@@ -119,10 +121,9 @@ std::string ColorContext::choose_config_path(const std::string& explicit_path)
 std::unique_ptr<ColorContext> ColorContext::load(const std::string& path,
                                                  std::string& error)
 {
-    if (!OIIO::Filesystem::exists(path)) {
-        error = format(
-            "OCIO config '{}' does not exist; pass --colorconfig FILE or set $OCIO",
-            path);
+    if (const std::string why = not_a_regular_file(path); !why.empty()) {
+        error = format("OCIO config '{}' {}; pass --colorconfig FILE or set $OCIO",
+                       echoed(path), why);
         return nullptr;
     }
     auto ctx = std::make_unique<ColorContext>();

@@ -16,6 +16,8 @@
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/strutil.h>
 
+#include "common/echo.h"
+#include "common/input_file.h"
 #include "vdb_file_check.h"
 
 namespace gk {
@@ -23,13 +25,6 @@ namespace gk {
 using OIIO::Strutil::fmt::format;
 
 namespace {
-
-/// OpenVDB's messages can hold what it read from a corrupt file (4 GB of it,
-/// once): the first 300 characters are enough.
-std::string shortened(const std::string& message)
-{
-    return message.size() <= 300 ? message : message.substr(0, 300) + "...";
-}
 
 int floor_div(int a, int b)
 {
@@ -72,7 +67,7 @@ void check_finite(const openvdb::FloatGrid& grid)
         throw std::runtime_error(format(
             "grid '{}' has a non-finite density ({}) at voxel {}: densities must be "
             "finite numbers >= 0",
-            grid.getName(), bad, first.asVec3i()));
+            echoed(grid.getName()), bad, first.asVec3i()));
 }
 
 } // namespace
@@ -82,21 +77,21 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
     openvdb::CoordBBox active = grid.evalActiveVoxelBoundingBox();
     if (active.empty())
         throw std::runtime_error(
-            format("grid '{}' has no active voxels", grid.getName()));
+            format("grid '{}' has no active voxels", echoed(grid.getName())));
     check_finite(grid);
     const openvdb::math::MinMax<float> range = openvdb::tools::minMax(grid.tree());
     const float min_value = range.min(), max_value = range.max();
     if (min_value < 0)
         throw std::runtime_error(
             format("grid '{}' has negative density {} (densities must be >= 0)",
-                   grid.getName(), min_value));
+                   echoed(grid.getName()), min_value));
     max_density_ = std::max(max_value, grid.background());
 
     handle_ = nanovdb::openToNanoVDB(grid);
     nano_   = handle_.grid<float>();
     if (!nano_)
         throw std::runtime_error(
-            format("grid '{}' did not convert to NanoVDB", grid.getName()));
+            format("grid '{}' did not convert to NanoVDB", echoed(grid.getName())));
     world_to_index_ = WorldToIndex(nano_->map());
 
     // Trilinear lookups reach one voxel beyond the last active voxel.
@@ -128,9 +123,9 @@ void DensityGrid::check_cell_count(const openvdb::FloatGrid& grid) const
         "at most {:.0f} million cells (about 4096 x 4096 x 2048 voxels): deactivate the "
         "far voxels or tiles (a large active tile counts in full), or resample the grid "
         "coarser",
-        grid.getName(), extent.x(), extent.y(), extent.z(), active.min().asVec3i(),
-        active.max().asVec3i(), cells, kCellSize, cells * kBytesPerCell / 1e9,
-        double(kMostCells) / 1e6));
+        echoed(grid.getName()), extent.x(), extent.y(), extent.z(),
+        active.min().asVec3i(), active.max().asVec3i(), cells, kCellSize,
+        cells * kBytesPerCell / 1e9, double(kMostCells) / 1e6));
 }
 
 void DensityGrid::build_majorants(const openvdb::FloatGrid& grid)
@@ -266,41 +261,47 @@ void DensityGrid::build_minorants(const openvdb::FloatGrid& grid)
 openvdb::FloatGrid::Ptr read_density_grid(const std::string& path,
                                           const std::string& grid_name)
 {
+    // OpenVDB's messages can hold what it read from a corrupt file (4 GB of
+    // it, once); a scene's names can be as long: every one is echoed cut.
     openvdb::initialize();
     if (!OIIO::Filesystem::exists(path))
         throw std::runtime_error(
-            format("cannot open OpenVDB file '{}': no such file", path));
+            format("cannot open OpenVDB file '{}': no such file", echoed(path)));
+    if (const std::string why = not_a_regular_file(path); !why.empty())
+        throw std::runtime_error(
+            format("cannot open OpenVDB file '{}': it {}", echoed(path), why));
     check_vdb_file(path);
     openvdb::io::File file(path);
     try {
         file.open();
     } catch (const openvdb::Exception& e) {
         throw std::runtime_error(
-            format("cannot open OpenVDB file '{}': {}", path, shortened(e.what())));
+            format("cannot open OpenVDB file '{}': {}", echoed(path), echoed(e.what())));
     }
     std::vector<std::string> names;
     for (auto it = file.beginName(); it != file.endName(); ++it)
         names.push_back(it.gridName());
     if (std::find(names.begin(), names.end(), grid_name) == names.end()) {
         file.close();
-        throw std::runtime_error(
-            format("'{}' has no grid '{}' (grids: {}); set \"grid\" in the "
-                   "scene's medium",
-                   path, grid_name, OIIO::Strutil::join(names, ", ")));
+        throw std::runtime_error(format(
+            "'{}' has no grid '{}' (grids: {}); set \"grid\" in the "
+            "scene's medium",
+            echoed(path), echoed(grid_name), echoed(OIIO::Strutil::join(names, ", "))));
     }
     openvdb::GridBase::Ptr base;
     try {
         base = file.readGrid(grid_name);
     } catch (const std::exception& e) {
         throw std::runtime_error(format("cannot read grid '{}' of OpenVDB file '{}': {}",
-                                        grid_name, path, shortened(e.what())));
+                                        echoed(grid_name), echoed(path),
+                                        echoed(e.what())));
     }
     file.close();
     auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
     if (!grid)
         throw std::runtime_error(
-            format("grid '{}' in '{}' is of type {}, not a float density grid", grid_name,
-                   path, base->valueType()));
+            format("grid '{}' in '{}' is of type {}, not a float density grid",
+                   echoed(grid_name), echoed(path), echoed(base->valueType())));
     return grid;
 }
 

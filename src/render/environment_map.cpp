@@ -6,6 +6,9 @@
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 
+#include "common/echo.h"
+#include "common/input_file.h"
+
 namespace gk {
 
 using OIIO::Strutil::fmt::format;
@@ -74,17 +77,20 @@ EnvironmentMap::EnvironmentMap(int width, int height, std::vector<RGB> texels)
 
 EnvironmentMap EnvironmentMap::read(const std::string& path)
 {
+    if (const std::string why = not_a_regular_file(path); !why.empty())
+        throw std::runtime_error(
+            format("cannot read environment map '{}': it {}", echoed(path), why));
     auto in = OIIO::ImageInput::open(path);
     if (!in)
-        throw std::runtime_error(
-            format("cannot read environment map '{}': {}", path, OIIO::geterror()));
+        throw std::runtime_error(format("cannot read environment map '{}': {}",
+                                        echoed(path), OIIO::geterror()));
     const OIIO::ImageSpec& spec = in->spec();
     const int channels          = std::min(spec.nchannels, 3);
     std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) *
                               size_t(channels));
     if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
         throw std::runtime_error(
-            format("cannot read environment map '{}': {}", path, in->geterror()));
+            format("cannot read environment map '{}': {}", echoed(path), in->geterror()));
     std::vector<RGB> texels(size_t(spec.width) * size_t(spec.height));
     for (size_t i = 0; i < texels.size(); ++i) {
         const float* p = &pixels[i * size_t(channels)];
@@ -93,7 +99,7 @@ EnvironmentMap EnvironmentMap::read(const std::string& path)
     try {
         return EnvironmentMap(spec.width, spec.height, std::move(texels));
     } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(format("'{}': {}", path, e.what()));
+        throw std::runtime_error(format("'{}': {}", echoed(path), e.what()));
     }
 }
 

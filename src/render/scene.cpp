@@ -11,7 +11,9 @@
 #include <OpenImageIO/strutil.h>
 #include <nlohmann/json.hpp>
 
+#include "common/echo.h"
 #include "common/frames.h"
+#include "common/input_file.h"
 #include "common/spelling.h"
 #include "lights/directional_light.h"
 #include "lights/environment_light.h"
@@ -23,6 +25,10 @@ using nlohmann::json;
 using OIIO::Strutil::fmt::format;
 
 namespace {
+
+/// The largest scene file read: a shot's keys take kilobytes a frame; a
+/// gigabyte of JSON took 37 s to parse before any message.
+constexpr uintmax_t kLargestSceneFile = uintmax_t(64) << 20;
 
 /// Paths in a scene file are relative to the file.
 std::string relative_to_scene_file(const std::string& file, const std::string& path)
@@ -64,7 +70,7 @@ public:
     }
     [[noreturn]] void fail(const std::string& key_path, const std::string& what) const
     {
-        throw SceneError(format("{}: '{}': {}", file_, key_path, what));
+        throw SceneError(format("{}: '{}': {}", file_, echoed(key_path), what));
     }
 
     template <typename T>
@@ -74,7 +80,8 @@ public:
         try {
             at(key).get_to(value);
         } catch (const json::exception&) {
-            fail(key_path(key), format("has the wrong type ({})", at(key).dump()));
+            fail(key_path(key),
+                 format("has the wrong type ({})", echoed(at(key).dump())));
         }
     }
     /// A whole number in [lo, hi]: get_to would truncate 31.9 to 31 and wrap
@@ -92,8 +99,8 @@ public:
                              v.get<unsigned long long>() > (unsigned long long)(hi);
         if (!v.is_number_integer() || too_big || v.get<long long>() < lo ||
             v.get<long long>() > hi)
-            fail(path,
-                 format("must be a whole number in {}..{}, not {}", lo, hi, v.dump()));
+            fail(path, format("must be a whole number in {}..{}, not {}", lo, hi,
+                              echoed(v.dump())));
         return v.get<long long>();
     }
     void read_vec3(const std::string& key, Vec3& value)
@@ -103,7 +110,7 @@ public:
         if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
             !v[2].is_number())
             fail(key_path(key),
-                 format("must be an array of 3 numbers, not {}", v.dump()));
+                 format("must be an array of 3 numbers, not {}", echoed(v.dump())));
         value = Vec3(v[0].get<float>(), v[1].get<float>(), v[2].get<float>());
     }
     /// A colour may be written as one grey number or as [r, g, b].
@@ -159,7 +166,7 @@ void read_keys(const json& keys, const std::string& path, const std::string& fil
             if (!std::isfinite(frame) || frame <= previous)
                 r.fail(key_path + ".frame",
                        format("{} must come after the frame of the key before it",
-                              r.at("frame").dump()));
+                              echoed(r.at("frame").dump())));
             previous = frame;
             per_key(r, frame);
         });
@@ -195,7 +202,7 @@ Affine read_transform(const json& j, const std::string& path, const std::string&
                            path + ".matrix",
                            format("must be 4 rows of 4 numbers with the last row [0, 0, 0, 1] "
                                          "(row-major, acting on column vectors), not {}",
-                                  rows.dump()));
+                                  echoed(rows.dump())));
             };
             if (!rows.is_array() || rows.size() != 4) fail();
             Affine a;
@@ -236,8 +243,8 @@ FovAxis read_fov_axis(ObjectReader& r)
         names.push_back(n);
     }
     r.fail("camera.fov_axis",
-           format("'{}' is not an axis ({}){}", name, OIIO::Strutil::join(names, ", "),
-                  did_you_mean(name, names)));
+           format("'{}' is not an axis ({}){}", echoed(name),
+                  OIIO::Strutil::join(names, ", "), did_you_mean(name, names)));
 }
 
 /// A camera-to-world matrix (Blender's camera matrix_world): the camera
@@ -325,8 +332,8 @@ void read_medium(const json& j, const std::string& file, MediumDesc& m)
     read_object(j, "medium", file, [&](ObjectReader& r) {
         r.read("type", m.type);
         if (m.type != "vdb" && m.type != "homogeneous")
-            r.fail("medium.type",
-                   format("'{}' is not a medium type (vdb, homogeneous)", m.type));
+            r.fail("medium.type", format("'{}' is not a medium type (vdb, homogeneous)",
+                                         echoed(m.type)));
         if (m.type == "vdb") {
             r.read("vdb", m.vdb_path);
             if (m.vdb_path.empty())
@@ -470,9 +477,10 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
             for (const auto& [name, read] : light_readers())
                 if (name == type) reader = read;
             if (!reader)
-                r.fail(path + ".type", format("'{}' is not a light type ({}){}", type,
-                                              OIIO::Strutil::join(types, ", "),
-                                              did_you_mean(type, types)));
+                r.fail(path + ".type",
+                       format("'{}' is not a light type ({}){}", echoed(type),
+                              OIIO::Strutil::join(types, ", "),
+                              did_you_mean(type, types)));
             lights.push_back(reader(r, file));
         });
     }
@@ -496,7 +504,7 @@ void read_pixel_filter(const json& j, const std::string& file, PixelFilterDesc& 
         }
         if (!known)
             r.fail("render.pixel_filter.type",
-                   format("'{}' is not a pixel filter ({}){}", type,
+                   format("'{}' is not a pixel filter ({}){}", echoed(type),
                           OIIO::Strutil::join(names, ", "), did_you_mean(type, names)));
         r.read("width", filter.width);
         if (!(filter.width > 0 && filter.width <= 16))
@@ -515,7 +523,8 @@ void read_render(const json& j, const std::string& file, RenderSettings& s)
         r.read("background", background);
         if (background != "visible" && background != "transparent")
             r.fail("render.background",
-                   format("'{}' must be \"visible\" or \"transparent\"", background));
+                   format("'{}' must be \"visible\" or \"transparent\"",
+                          echoed(background)));
         s.transparent = background == "transparent";
         r.read("frames", s.frames);
         std::vector<int> frames;
@@ -527,19 +536,31 @@ void read_render(const json& j, const std::string& file, RenderSettings& s)
     });
 }
 
-/// A parser callback that refuses a key given twice in one object: the JSON
-/// standard leaves it open, and nlohmann keeps the last silently.
-json::parser_callback_t refuse_duplicate_keys(const std::string& path)
+/// How deep a scene's objects and arrays may nest: a scene needs 5 levels,
+/// and values are echoed in messages by recursion.
+constexpr int kDeepestNesting = 64;
+
+/// A parser callback that refuses a key given twice in one object (the JSON
+/// standard leaves it open, and nlohmann keeps the last silently) and
+/// nesting past kDeepestNesting (60000 levels of '[' crashed the message
+/// that echoed them).
+json::parser_callback_t check_while_parsing(const std::string& path)
 {
     auto keys = std::make_shared<std::vector<std::set<std::string>>>();
-    return [keys, path](int, json::parse_event_t event, json& parsed) {
+    return [keys, path](int depth, json::parse_event_t event, json& parsed) {
+        if ((event == json::parse_event_t::object_start ||
+             event == json::parse_event_t::array_start) &&
+            depth >= kDeepestNesting)
+            throw SceneError(format("{}: objects and arrays nest more than {} deep; a "
+                                    "scene needs a few levels (docs/scene-format.md)",
+                                    path, kDeepestNesting));
         if (event == json::parse_event_t::object_start) keys->emplace_back();
         if (event == json::parse_event_t::object_end) keys->pop_back();
         if (event == json::parse_event_t::key && !keys->empty() &&
             !keys->back().insert(parsed.get<std::string>()).second)
             throw SceneError(format("{}: key '{}' is given twice in one object; keep "
                                     "one",
-                                    path, parsed.get<std::string>()));
+                                    path, echoed(parsed.get<std::string>())));
         return true;
     };
 }
@@ -547,15 +568,15 @@ json::parser_callback_t refuse_duplicate_keys(const std::string& path)
 json parse_json(const std::string& text, const std::string& path)
 {
     try {
-        return json::parse(text, refuse_duplicate_keys(path));
+        return json::parse(text, check_while_parsing(path));
     } catch (const json::parse_error& e) {
         // nlohmann reports a byte offset; users want the line.
         size_t upto = std::min<size_t>(e.byte, text.size());
         int line    = 1 + int(std::count(text.begin(), text.begin() + long(upto), '\n'));
-        throw SceneError(format("{}:{}: invalid JSON: {}", path, line, e.what()));
+        throw SceneError(format("{}:{}: invalid JSON: {}", path, line, echoed(e.what())));
     } catch (
         const json::exception& e) { // a number too large for a double, found by fuzzing
-        throw SceneError(format("{}: invalid JSON: {}", path, e.what()));
+        throw SceneError(format("{}: invalid JSON: {}", path, echoed(e.what())));
     }
 }
 
@@ -587,8 +608,19 @@ openvdb::FloatGrid::Ptr placed_in_world(const openvdb::FloatGrid::Ptr& grid,
 
 SceneDesc load_scene_file(const std::string& path)
 {
+    if (OIIO::Filesystem::exists(path))
+        if (const std::string why = not_a_regular_file(path); !why.empty())
+            throw SceneError(
+                format("cannot read scene file '{}': it {}", echoed(path), why));
     std::ifstream in(path);
-    if (!in) throw SceneError(format("cannot open scene file '{}'", path));
+    if (!in) throw SceneError(format("cannot open scene file '{}'", echoed(path)));
+    // A scene is a description; voxels and texels live in the files it names.
+    const uintmax_t bytes = OIIO::Filesystem::file_size(path);
+    if (bytes > kLargestSceneFile)
+        throw SceneError(format("scene file '{}' has {:.1f} MB; a scene file is at most "
+                                "{} MB (voxels belong in a VDB, a sky in an image)",
+                                echoed(path), double(bytes) / 1e6,
+                                kLargestSceneFile >> 20));
     std::stringstream text;
     text << in.rdbuf();
     return parse_scene(text.str(), path);
@@ -751,8 +783,8 @@ Scene make_scene(const SceneDesc& desc)
             try {
                 density = std::make_shared<DensityGrid>(*grid);
             } catch (const std::runtime_error& e) {
-                throw SceneError(
-                      format("{}: {}", m.grid_data ? desc.name : m.vdb_path, e.what()));
+                throw SceneError(format(
+                      "{}: {}", echoed(m.grid_data ? desc.name : m.vdb_path), e.what()));
             }
             check_optical_depth(desc, m.density_scale * density->max_density(),
                                   density->world_bounds());

@@ -15,6 +15,14 @@ oiiotool --pattern constant:color=0.5,0.5,0.5 16x16 3 -d float -o "$gen/plain_rg
 cp "$bad/../cloud.vdb" "$gen/truncated.vdb"
 truncate -s $(( $(stat -c %s "$gen/truncated.vdb") / 2 )) "$gen/truncated.vdb"
 echo '{"medium": {"vdb": "truncated.vdb"}}' >"$gen/truncated_vdb.json"
+mkfifo "$gen/fifo.exr" "$gen/fifo.json"
+cloud=$(cd "$bad/.." && pwd)/cloud.vdb
+deep=$(printf '[%.0s' {1..60000})$(printf ']%.0s' {1..60000})
+echo "{\"camera\": {\"fov\": $deep}}" >"$gen/deep_nesting.json"
+long=$(head -c 10000000 /dev/zero | tr '\0' g)
+echo "{\"medium\": {\"vdb\": \"$cloud\", \"grid\": \"$long\"}}" >"$gen/long_grid.json"
+echo "{\"medium\": {\"vdb\": \"$cloud\", \"$long\": 1}}" >"$gen/long_key.json"
+truncate -s 65M "$gen/huge_scene.json"
 
 failures=0 cases=0
 while IFS= read -r line; do

@@ -5,7 +5,9 @@
 
 #include "cli/command_line.h"
 #include "cli/commands.h"
+#include "common/echo.h"
 #include "common/frames.h"
+#include "common/spelling.h"
 
 using namespace gk;
 using namespace gk::cli;
@@ -134,4 +136,21 @@ TEST_CASE("--help fits 80 columns", "[command_line]")
         CHECK(line.size() <= 80);
     }
     CHECK(number > 50); // the whole text was read
+}
+
+TEST_CASE("a long user string is echoed cut, at a UTF-8 character boundary",
+          "[command_line]")
+{
+    REQUIRE(gk::echoed("density") == "density");
+    REQUIRE(gk::echoed(std::string(300, 'g'), 256) ==
+            std::string(256, 'g') + "... (300 bytes in all)");
+    // "é" is two bytes; a cut between them would leave half a character.
+    std::string accents;
+    for (int i = 0; i < 200; ++i)
+        accents += "\xc3\xa9";
+    const std::string cut = gk::echoed(accents, 255);
+    REQUIRE(cut.substr(0, 254) == accents.substr(0, 254));
+    REQUIRE(cut.substr(254) == "... (400 bytes in all)");
+    // A word of a megabyte gets no spelling hint (and takes no time).
+    REQUIRE(gk::closest_spelling(std::string(1 << 20, 'g'), {"grid"}).empty());
 }
