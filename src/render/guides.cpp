@@ -1,5 +1,8 @@
 #include "guides.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -149,17 +152,6 @@ void sweep(const CoarseGrid& g, const Vec3& w, const Visit& visit)
                 }
         });
     }
-}
-
-/// Every light as parallel beams: the environment becomes six, one per cube
-/// face (lights/light.h).
-std::vector<LightDirection> guide_lights(const Lights& lights)
-{
-    std::vector<LightDirection> out;
-    for (const auto& light : lights)
-        for (const LightDirection& d : light->as_directions())
-            out.push_back(d);
-    return out;
 }
 
 /// Extinction averaged over 2^3 points per cell.
@@ -314,7 +306,7 @@ GuideField guide_field(const MediumT& medium, const Lights& lights,
 {
     GuideField f;
     f.grid                         = make_grid(medium.bounds(), settings.grid_cells);
-    f.lights                       = guide_lights(lights);
+    f.lights                       = guide_light_directions(lights);
     const size_t n                 = f.grid.count();
     const std::vector<float> sigma = extinction_grid(medium, f.grid);
     std::vector<RGB> uncollided(n, RGB(0));
@@ -405,6 +397,35 @@ PixelGuides trace_guides(const MediumT& medium, typename MediumT::Sampler& sampl
 }
 
 } // namespace
+
+std::vector<LightDirection> guide_light_directions(const Lights& lights)
+{
+    std::vector<LightDirection> out;
+    for (const auto& light : lights)
+        for (const LightDirection& d : light->as_directions()) {
+            auto same =
+                std::find_if(out.begin(), out.end(), [&](const LightDirection& o) {
+                    return o.direction.x == d.direction.x &&
+                           o.direction.y == d.direction.y &&
+                           o.direction.z == d.direction.z;
+                });
+            if (same == out.end())
+                out.push_back(d);
+            else
+                same->irradiance += d.irradiance;
+        }
+    return out;
+}
+
+double guide_field_bytes(size_t directions, const GuideSettings& settings)
+{
+    const double cells = std::pow(double(settings.grid_cells), 3);
+    // Per cell, besides a transmittance in the sweep and one in the field
+    // per direction: the extinction, the sweeps' transmittance and gain per
+    // ordinate, and a dozen RGB sums of the scattering orders.
+    const double floats = 2.0 * double(directions) + 2.0 * ordinates().size() + 40;
+    return cells * floats * sizeof(float);
+}
 
 void render_guides(const Scene& scene, const GuideSettings& settings, Film& film)
 {

@@ -31,6 +31,15 @@ struct GuideSettings {
     int threads = 0; // 0: all hardware threads
 };
 
+/// Every light as parallel beams (lights/light.h), beams of one direction
+/// merged: a transmittance field is made per direction, and an environment
+/// is six beams along the axes, so many environments cost as much as one.
+std::vector<LightDirection> guide_light_directions(const Lights& lights);
+
+/// An upper bound on the bytes the guides' coarse fields hold for that many
+/// light directions (the grid at its most cells).
+double guide_field_bytes(size_t directions, const GuideSettings& settings = {});
+
 /// Writes guide_direct, guide_indirect, guide_transmitted and optical_depth
 /// of every pixel.
 void render_guides(const Scene& scene, const GuideSettings& settings, Film& film);

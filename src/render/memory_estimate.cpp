@@ -21,7 +21,8 @@ double heap_block_bytes(size_t payload)
 
 } // namespace
 
-RenderMemory estimate_render_memory(int width, int height, int spp, int deep_bins)
+RenderMemory estimate_render_memory(int width, int height, int spp, int deep_bins,
+                                    double guide_fields)
 {
     size_t channels = 0;
     for (const AovLayer& layer : aov_layers())
@@ -30,8 +31,9 @@ RenderMemory estimate_render_memory(int width, int height, int spp, int deep_bin
     const int bins      = std::max(0, deep_bins);
 
     RenderMemory m;
-    m.film      = pixels * double(channels) * sizeof(float);
-    m.flat_copy = m.film;
+    m.guide_fields = guide_fields;
+    m.film         = pixels * double(channels) * sizeof(float);
+    m.flat_copy    = m.film;
     // The accumulators sit in one array; each one's bins in a block of its own.
     const size_t accumulator = sample_sums_bytes_per_pixel(0);
     const size_t bins_block  = sample_sums_bytes_per_pixel(bins) - accumulator;

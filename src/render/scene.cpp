@@ -30,6 +30,8 @@ namespace {
 /// gigabyte of JSON took 37 s to parse before any message.
 constexpr uintmax_t kLargestSceneFile = uintmax_t(64) << 20;
 
+constexpr size_t kMostLights = 1024;
+
 /// Paths in a scene file are relative to the file.
 std::string relative_to_scene_file(const std::string& file, const std::string& path)
 {
@@ -464,6 +466,15 @@ void read_lights(const json& j, const std::string& file, Lights& lights)
 {
     if (!j.is_array())
         throw SceneError(format("{}: 'lights': must be an array of light objects", file));
+    // Each light costs a shadow ray at every scattering event, and each sun
+    // a transmittance field of the guides (about 2 MB).
+    if (j.size() > kMostLights)
+        throw SceneError(
+            format("{}: 'lights' has {} lights; gkrender renders at most {}: "
+                   "merge suns that shine one way, environments into one "
+                   "(their radiances add), or bake many suns into an "
+                   "environment map",
+                   file, j.size(), kMostLights));
     lights.clear();
     std::vector<std::string> types;
     for (const auto& [type, reader] : light_readers())

@@ -28,6 +28,7 @@
 #include "gk/version.h"
 #include "render/aov_output.h"
 #include "render/exr_camera.h"
+#include "render/guides.h"
 #include "render/memory_estimate.h"
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
@@ -409,8 +410,10 @@ void check_outputs(const std::vector<int>& frames, const Options& shot)
 /// One frame's memory, as render() and the writers will hold it.
 RenderMemory estimate_memory(const SceneDesc& desc, const Options& o)
 {
+    const double guide_fields =
+        o.guides ? guide_field_bytes(guide_light_directions(desc.lights).size()) : 0;
     return estimate_render_memory(desc.camera.width, desc.camera.height, desc.render.spp,
-                                  o.deep_output.empty() ? 0 : o.deep_bins);
+                                  o.deep_output.empty() ? 0 : o.deep_bins, guide_fields);
 }
 
 /// Refuses a render that cannot fit in memory, with the figure, before
@@ -423,11 +426,13 @@ void check_memory(const SceneDesc& desc, const Options& o)
     if (physical > 0 && m.peak() > physical)
         fail(Strutil::fmt::format(
             "a {}x{} render needs about {:.1f} GB ({:.1f} GB of layers, {:.1f} GB of "
-            "sample sums, {:.1f} GB of deep samples and {:.1f} GB for writing), and this "
-            "machine has {:.1f} GB: lower --res{}",
+            "sample sums, {:.1f} GB of deep samples, {:.1f} GB of guide fields for {} "
+            "light directions and {:.1f} GB for writing), and this machine has {:.1f} "
+            "GB: lower --res{}",
             desc.camera.width, desc.camera.height, m.peak() / 1e9, m.film / 1e9,
-            m.sample_sums / 1e9, m.deep_samples / 1e9, m.flat_copy / 1e9, physical / 1e9,
-            o.deep_output.empty() ? "" : " or --deep-bins"));
+            m.sample_sums / 1e9, m.deep_samples / 1e9, m.guide_fields / 1e9,
+            o.guides ? guide_light_directions(desc.lights).size() : 0, m.flat_copy / 1e9,
+            physical / 1e9, o.deep_output.empty() ? "" : " or --deep-bins"));
 }
 
 /// The flat file, the deep file and the preview land all or none.
@@ -609,10 +614,11 @@ void print_runstats(const SceneDesc& desc, const Options& o, double seconds)
     constexpr double kMiB = 1024.0 * 1024.0;
     std::fprintf(stderr,
                  "gkrender: %.3fs, peak memory %.1f MB, estimated %.1f MB a frame "
-                 "(layers %.1f, sample sums %.1f, deep samples %.1f, flat writer %.1f) "
-                 "besides the program and the medium\n",
+                 "(layers %.1f, sample sums %.1f, deep samples %.1f, guide fields %.1f, "
+                 "flat writer %.1f) besides the program and the medium\n",
                  seconds, peak_resident_bytes() / kMiB, m.peak() / kMiB, m.film / kMiB,
-                 m.sample_sums / kMiB, m.deep_samples / kMiB, m.flat_copy / kMiB);
+                 m.sample_sums / kMiB, m.deep_samples / kMiB, m.guide_fields / kMiB,
+                 m.flat_copy / kMiB);
 }
 
 /// Every frame, or the still; the exit status.

@@ -23,6 +23,8 @@ long=$(head -c 10000000 /dev/zero | tr '\0' g)
 echo "{\"medium\": {\"vdb\": \"$cloud\", \"grid\": \"$long\"}}" >"$gen/long_grid.json"
 echo "{\"medium\": {\"vdb\": \"$cloud\", \"$long\": 1}}" >"$gen/long_key.json"
 truncate -s 65M "$gen/huge_scene.json"
+suns=$(printf '{"type": "directional", "direction": [0, 0, -1]},%.0s' {1..1025})
+echo "{\"medium\": {\"vdb\": \"$cloud\"}, \"lights\": [${suns%,}]}" >"$gen/many_lights.json"
 
 failures=0 cases=0
 while IFS= read -r line; do

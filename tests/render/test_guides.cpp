@@ -154,3 +154,34 @@ TEST_CASE("the transmitted guide is the sky seen through exp(-optical depth) of 
                         .epsilon(1e-6));
         }
 }
+
+TEST_CASE("lights of one direction share one guide beam, and their guides add")
+{
+    // Every environment is six beams along the axes: a hundred of them are
+    // the six beams of their summed radiance, not six hundred fields.
+    Lights many;
+    for (int i = 0; i < 100; ++i)
+        many.push_back(std::make_shared<EnvironmentLight>(RGB(0.01f)));
+    many.push_back(std::make_shared<DirectionalLight>(Vec3(0, 0, -1), RGB(1.0f)));
+    many.push_back(std::make_shared<DirectionalLight>(Vec3(0, 0, -1), RGB(1.0f)));
+    const std::vector<LightDirection> beams = guide_light_directions(many);
+    REQUIRE(beams.size() == 6);
+    const Lights one = {std::make_shared<EnvironmentLight>(RGB(1.0f)),
+                        std::make_shared<DirectionalLight>(Vec3(0, 0, -1), RGB(2.0f))};
+    const std::vector<LightDirection> expected = guide_light_directions(one);
+    REQUIRE(expected.size() == 6);
+    for (size_t b = 0; b < beams.size(); ++b)
+        for (int c = 0; c < 3; ++c)
+            REQUIRE(beams[b].irradiance[c] == Approx(expected[b].irradiance[c]));
+
+    SceneDesc d      = sunlit_box(1.0f, 0.8f, 0.3f);
+    d.lights         = many;
+    const Film split = render(make_scene(d), RenderOptions{0, false});
+    d.lights         = one;
+    const Film whole = render(make_scene(d), RenderOptions{0, false});
+    for (size_t p = 0; p < whole.pixels(); ++p)
+        for (Aov layer : {Aov::guide_direct, Aov::guide_indirect})
+            for (int c = 0; c < 3; ++c)
+                REQUIRE(split.value(layer, p, c) ==
+                        Approx(whole.value(layer, p, c)).epsilon(1e-4));
+}
