@@ -9,6 +9,7 @@
 
 #include "common/exr_compression.h"
 #include "common/memory_reuse.h"
+#include "common/parallel_chunks.h"
 #include "common/spelling.h"
 #include "denoise/deep_redistribute.h"
 #include "denoise/denoise_op.h"
@@ -620,10 +621,10 @@ bool option_threads(Session& s, const Invocation& inv)
         return s.fail(inv.token + 1, format("--threads needs a count in 0..4096 (0 = all "
                                             "cores), not '{}'",
                                             text));
-    s.options.threads = int(count);
+    s.options.threads = usable_threads(int(count));
     // OIIO's own pool (reading, writing, IBA) and OpenEXR's, so that a farm
     // slot of N threads gets no more than N.
-    const int pool = count > 0 ? int(count) : 0;
+    const int pool = s.options.threads;
     OIIO::attribute("threads", pool);
     OIIO::attribute("exr_threads", pool);
     return true;
@@ -791,7 +792,7 @@ const std::vector<CommandSpec>& command_table()
         {"--threads",
          "N",
          1,
-         "Threads to use (0 = all cores)",
+         "Threads to use (0 = all cores; more than the cores are not used)",
          {},
          false,
          option_threads,

@@ -1,8 +1,22 @@
 #include "common/parallel_chunks.h"
 
 #include <algorithm>
+#include <thread>
+
+#include <sched.h>
 
 namespace gk {
+
+int usable_threads(int requested)
+{
+    if (requested <= 0) return 0;
+    cpu_set_t mask;
+    CPU_ZERO(&mask);
+    int cores = ::sched_getaffinity(0, sizeof mask, &mask) == 0
+                    ? CPU_COUNT(&mask)
+                    : int(std::thread::hardware_concurrency());
+    return std::min(requested, std::max(1, cores));
+}
 
 int64_t balanced_chunk(int64_t count, int nthreads)
 {

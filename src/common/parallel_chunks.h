@@ -8,6 +8,13 @@
 
 namespace gk {
 
+/// The threads a --threads N gets: N, but no more than the cores this
+/// process may run on (its affinity mask), and 0 stays 0 ("all"). Threads
+/// beyond the cores only contend: 4096 made a 1 spp 16x16 render take over
+/// 180 s instead of 2 s, the guides' sweeps starting a parallel loop per
+/// step over all of them.
+int usable_threads(int requested);
+
 /// A chunk size that gives about four tasks to each of `nthreads` threads
 /// (0: the pool's workers and the caller, as --threads sets them), or the
 /// whole count when called from a pool worker, where OIIO runs it on that

@@ -23,6 +23,7 @@
 #include "common/frames.h"
 #include "common/image_check.h"
 #include "common/interrupt.h"
+#include "common/parallel_chunks.h"
 #include "common/peak_memory.h"
 #include "common/spelling.h"
 #include "gk/version.h"
@@ -212,7 +213,9 @@ std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
           {"--write-vdb FILE", "write the scene's density grid as OpenVDB and exit",
            text(o.write_vdb)}}},
         {"Other",
-         {{"--threads N", "worker threads (default: all cores)",
+         {{"--threads N",
+           "worker threads (default: all cores; more than the cores are "
+           "not used)",
            integer("--threads", o.threads, 0, 4096)},
           {"-q", "quiet: no progress bar, no summary", set(o.quiet, true)},
           {"--runstats",
@@ -663,6 +666,7 @@ int render_all(const Options& o)
 int main(int argc, char** argv)
 {
     Options o = parse_command_line(argc, argv);
+    o.threads = usable_threads(o.threads);
     // --threads bounds every pool: TBB's (preprocessing, rendering, guides),
     // and OIIO's and OpenEXR's, which write the outputs.
     std::unique_ptr<tbb::global_control> tbb_threads;

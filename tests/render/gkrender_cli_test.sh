@@ -58,9 +58,20 @@ if command -v oiiotool >/dev/null; then
     oiiotool "$work/flattened.exr" "$work/flat.exr" --ch R,G,B --sub --abs \
         "$work/flat.exr" --ch R,G,B --addc 1e-3 --div -o "$work/rel.exr"
     max=$(oiiotool "$work/rel.exr" --printstats 2>&1 | awk '/Stats Max:/ {m=$3; for(i=4;i<=6;i++) if ($i>m) m=$i; print m; exit}')
-    awk -v m="$max" 'BEGIN { exit !(m < 1e-3) }' || { echo "FAIL: deep flatten differs (max rel $max)"; failures=$((failures + 1)); }
+    awk -v m="$max" 'BEGIN { exit !(m != "" && m < 1e-3) }' || { echo "FAIL: deep flatten differs (max rel $max)"; failures=$((failures + 1)); }
 else
     echo "FAIL: oiiotool not found (install openimageio-tools)"; failures=$((failures + 1))
+fi
+# More threads than cores are not started (4096 took over 180 s on 2 cores,
+# the guides' sweeps starting a parallel loop per step over all of them);
+# any thread count gives the same image.
+if timeout 60 "$gkrender" --scene cloud --res 16x16 --spp 1 --threads 4096 -q -o "$work/t4096.exr" &&
+   "$gkrender" --scene cloud --res 16x16 --spp 1 --threads 1 -q -o "$work/t1.exr"; then
+    if command -v oiiotool >/dev/null && ! oiiotool "$work/t4096.exr" "$work/t1.exr" --diff --fail 0 --warn 0 >/dev/null; then
+        echo "FAIL: --threads 4096 and --threads 1 differ"; failures=$((failures + 1))
+    fi
+else
+    echo "FAIL: --threads 4096 did not finish within 60 s"; failures=$((failures + 1))
 fi
 # The guides are written by default, and --no-guides leaves exactly them out.
 "$gkrender" --scene cloud --res 8x8 --spp 2 -q --no-guides -o "$work/noguides.exr" \
