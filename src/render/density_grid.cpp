@@ -42,11 +42,18 @@ openvdb::FloatGrid::ValueAllCIter tiles_of(const openvdb::FloatGrid& grid)
     return it;
 }
 
-/// The first (in z, y, x order) active voxel or tile that is not finite: NaN
-/// compares false and would slip through min/max; Inf would make a majorant
-/// no free-flight step can cross.
+/// The first (in z, y, x order) voxel or tile that is not finite, active or
+/// not (trilinear lookups read inactive voxels too), and the background:
+/// NaN compares false and would slip through min/max; Inf would make a
+/// majorant no free-flight step can cross.
 void check_finite(const openvdb::FloatGrid& grid)
 {
+    const float background = grid.background();
+    if (!std::isfinite(background) || background < 0)
+        throw std::runtime_error(format(
+            "grid '{}' has the background value {}: it is the density everywhere "
+            "outside the active voxels, and must be a finite number >= 0 (usually 0)",
+            echoed(grid.getName()), background));
     std::mutex mutex;
     bool found = false;
     openvdb::Coord first;
@@ -58,11 +65,11 @@ void check_finite(const openvdb::FloatGrid& grid)
     LeafManager leaves(grid.tree());
     tbb::parallel_for(leaves.leafRange(), [&](const LeafManager::LeafRange& range) {
         for (auto leaf = range.begin(); leaf; ++leaf)
-            for (auto v = leaf->cbeginValueOn(); v; ++v)
+            for (auto v = leaf->cbeginValueAll(); v; ++v)
                 if (!std::isfinite(*v)) record(v.getCoord(), *v);
     });
     for (auto tile = tiles_of(grid); tile; ++tile)
-        if (tile.isValueOn() && !std::isfinite(*tile)) record(tile.getCoord(), *tile);
+        if (!std::isfinite(*tile)) record(tile.getCoord(), *tile);
     if (found)
         throw std::runtime_error(format(
             "grid '{}' has a non-finite density ({}) at voxel {}: densities must be "

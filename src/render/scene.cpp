@@ -746,6 +746,13 @@ void validate_scene(const SceneDesc& d)
     require(m.density_scale >= 0,
             format("{}: 'medium.density_scale' {} must be >= 0", f, m.density_scale));
     require(m.density >= 0, format("{}: 'medium.density' {} must be >= 0", f, m.density));
+    if (m.type == "homogeneous")
+        for (int a = 0; a < 3; ++a)
+            require(m.bounds.min[a] < m.bounds.max[a],
+                    format("{}: 'medium.bounds' has min {} >= max {} along {}: a "
+                           "homogeneous medium needs a box of some thickness on every "
+                           "axis",
+                           f, m.bounds.min[a], m.bounds.max[a], "xyz"[a]));
     require(m.surface_density > 0,
             format("{}: 'medium.surface_density' {} must be > 0", f, m.surface_density));
     require(d.render.spp >= 1 && d.render.spp <= 1 << 20,

@@ -197,6 +197,21 @@ TEST_CASE("a grid with a NaN or Inf voxel is refused, naming the voxel")
     }
 }
 
+TEST_CASE("a NaN inactive voxel or background is refused: lookups read them too")
+{
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    auto inactive   = test::constant_cube_grid(-4, 4, 0.1f, 1.0f);
+    inactive->tree().setValueOff(openvdb::Coord(2, 2, 2), nan);
+    CHECK_THROWS_WITH(DensityGrid(*inactive), Catch::Contains("non-finite density") &&
+                                                  Catch::Contains("[2, 2, 2]"));
+    for (float background : {nan, -1.0f}) {
+        auto grid = openvdb::FloatGrid::create(background);
+        grid->fill(openvdb::CoordBBox(openvdb::Coord(-4), openvdb::Coord(4)), 1.0f, true);
+        CHECK_THROWS_WITH(DensityGrid(*grid), Catch::Contains("background value") &&
+                                                  Catch::Contains("finite number >= 0"));
+    }
+}
+
 TEST_CASE("a medium too dense to render is refused, not rendered forever")
 {
     SceneDesc d            = test::homogeneous_box_scene(1e8f, RGB(0.9f), 0.0f);
