@@ -59,7 +59,8 @@ void install_temporary_cleanup()
     static std::once_flag once;
     std::call_once(once, [] {
         std::atexit(remove_temporaries_at_exit);
-        for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) {
+        // SIGXFSZ: a write past `ulimit -f`; SIGQUIT: Ctrl-\.
+        for (int signal_number : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGXFSZ}) {
             struct sigaction previous {};
             ::sigaction(signal_number, nullptr, &previous);
             if (previous.sa_handler != SIG_DFL) continue; // someone else's, or ignored

@@ -27,6 +27,14 @@ for ext in exr png tif jpg; do
     [ "$(cat "$work/full.$ext")" = old ] || fail "full.$ext: the old file was replaced"
     no_temporaries "gkdenoise full.$ext"
 done
+# Without the trap a write past the limit raises SIGXFSZ, which kills the
+# writer: it dies of it, and its temporary goes with it.
+echo old >"$work/xfsz.exr"
+(ulimit -f 8; exec "$gkdenoise" -q "$work/big.exr" -o "$work/xfsz.exr") >"$work/log" 2>&1
+status=$?
+[ $status -eq $((128 + $(kill -l XFSZ))) ] || fail "SIGXFSZ: status $status, not death by SIGXFSZ"
+[ "$(cat "$work/xfsz.exr")" = old ] || fail "SIGXFSZ: the old file was replaced"
+no_temporaries "SIGXFSZ"
 echo old >"$work/preview.png"; echo old >"$work/flat.exr"
 (trap '' XFSZ; ulimit -f 30; exec "$gkrender" --scene cloud --res 160x160 --spp 1 --no-guides -q \
     -o "$work/flat.exr" --preview "$work/preview.png") >"$work/log" 2>&1 \
@@ -36,10 +44,11 @@ grep -q "cannot write '.*flat.exr'" "$work/log" || { fail "gkrender full disk: n
 [ "$(cat "$work/preview.png")" = old ] || fail "gkrender full disk: the old preview was replaced"
 no_temporaries "gkrender full disk"
 
-# --- SIGTERM and SIGINT during a write remove the temporary --------------
-for signal in TERM INT; do
-    # A background job of a script starts with SIGINT ignored; restore it.
-    env --default-signal=INT "$gkdenoise" -q "$work/big.exr" -o "$work/sig_$signal.exr" &
+# --- SIGTERM, SIGINT and SIGQUIT during a write remove the temporary -----
+for signal in TERM INT QUIT; do
+    # A background job of a script starts with SIGINT and SIGQUIT ignored;
+    # restore them.
+    env --default-signal=INT,QUIT "$gkdenoise" -q "$work/big.exr" -o "$work/sig_$signal.exr" &
     pid=$!
     for _ in $(seq 1 500); do ls -a "$work" | grep -q "\.sig_$signal\.tmp" && break; sleep 0.01; done
     if ls -a "$work" | grep -q "\.sig_$signal\.tmp"; then
