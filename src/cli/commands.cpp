@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <functional>
 
 #include <OpenImageIO/imagebufalgo.h>
@@ -260,19 +261,50 @@ bool action_chappend(Session& s, const Invocation& inv)
     });
 }
 
+/// Non-finite values found in `image` (a flat one), over all channels.
+long long nonfinite_count(const ImageBuf& image, int nthreads)
+{
+    const ImageBufAlgo::PixelStats stats =
+        ImageBufAlgo::computePixelStats(image, {}, nthreads);
+    long long count = 0;
+    for (int c = 0; c < image.nchannels(); ++c)
+        count += stats.nancount[c] + stats.infcount[c];
+    return count;
+}
+
+/// `in`'s flat image, or where it holds NaN or Inf a copy in `storage` with
+/// each repaired by the mean of its finite 3x3 neighbours, and a warning
+/// naming the image: no command passes a NaN on to its output.
+const ImageBuf& finite_image(Session& s, const StackImage& in, const std::string& command,
+                             ImageBuf& storage)
+{
+    const long long bad = nonfinite_count(*in.buf, s.options.threads);
+    if (bad == 0) return *in.buf;
+    ImageBufAlgo::fixNonFinite(storage, *in.buf, ImageBufAlgo::NONFINITE_BOX3, nullptr,
+                               {}, s.options.threads);
+    s.warn(format("{}: '{}' has {} NaN or Inf value(s); each was replaced by the mean of "
+                  "its finite 3x3 neighbours",
+                  command, in.label, bad));
+    return storage;
+}
+
 // For gkrender's deep output, whose guides are in the flat file of the same
 // render: denoise the flat file, then hand the change to the deep samples.
-bool deep_match(ImageBuf& dst, const std::vector<StackImage>& in,
-                const std::vector<std::string>& channels, int nthreads)
+bool deep_match(Session& s, ImageBuf& dst, const std::vector<StackImage>& in,
+                const std::vector<std::string>& channels)
 {
-    const ImageBuf &deep = *in[0].buf, &flat = *in[1].buf;
-    if (!deep.deep() || flat.deep()) {
+    const int nthreads   = s.options.threads;
+    const ImageBuf& deep = *in[0].buf;
+    if (!deep.deep() || in[1].buf->deep()) {
+        const ImageBuf& flat = *in[1].buf;
         dst.errorfmt("needs a deep image under a flat one (the stack has '{}' ({}) under "
                      "'{}' ({}))",
                      in[0].label, deep.deep() ? "deep" : "flat", in[1].label,
                      flat.deep() ? "deep" : "flat");
         return false;
     }
+    ImageBuf repaired;
+    const ImageBuf& flat = finite_image(s, in[1], "--deepmatch", repaired);
     const ImageSpec &d = deep.spec(), &f = flat.spec();
     if (d.x != f.x || d.y != f.y || d.width != f.width || d.height != f.height) {
         dst.errorfmt(
@@ -295,7 +327,7 @@ bool action_deepmatch(Session& s, const Invocation& inv)
     const std::vector<std::string> channels =
         Strutil::splits(modifier(inv, "channels", "R,G,B"), ",");
     return apply(s, inv, 2, [&](ImageBuf& dst, const std::vector<StackImage>& in) {
-        return deep_match(dst, in, channels, s.options.threads);
+        return deep_match(s, dst, in, channels);
     });
 }
 
@@ -320,7 +352,12 @@ bool action_halves(Session& s, const Invocation& inv)
                      {modifier(inv, "direct", names.direct), "direct"},
                      {modifier(inv, "indirect", names.indirect), "indirect"}};
     auto result   = std::make_shared<ImageBuf>();
-    if (!merge_halves(*result, *in[0].buf, *in[1].buf, params, s.options.threads))
+    params.name_a = in[0].label;
+    params.name_b = in[1].label;
+    ImageBuf repaired_a, repaired_b;
+    const ImageBuf& a = finite_image(s, in[0], "--halves", repaired_a);
+    const ImageBuf& b = finite_image(s, in[1], "--halves", repaired_b);
+    if (!merge_halves(*result, a, b, params, s.options.threads))
         return s.fail(inv.token, "--halves: " + result->geterror());
     s.push({result, inherit_formats(*result, in), inv.command.name, inv.token});
     return true;
@@ -524,6 +561,15 @@ bool action_rmslab(Session& s, const Invocation& inv)
     if (!lab_error(*delta.buf, *inputs[0].buf, *inputs[1].buf, params, rms, {},
                    s.options.threads))
         return s.fail(inv.token, "--rmslab: " + delta.buf->geterror());
+    // A metric over NaN is NaN: refused, naming the image, not printed.
+    if (!std::isfinite(rms))
+        for (const StackImage& image : inputs)
+            if (const long long bad = nonfinite_count(*image.buf, s.options.threads))
+                return s.fail(inv.token,
+                              format("--rmslab: '{}' has {} NaN or Inf value(s), so the "
+                                     "error is not a number; repair them first (oiiotool "
+                                     "--fixnan box3)",
+                                     image.label, bad));
     std::printf("RMS Lab error (eq. 3) of %s vs %s%s: %.6g\n", inputs[0].label.c_str(),
                 inputs[1].label.c_str(),
                 params.layer.empty() ? "" : (" layer " + params.layer).c_str(), rms);

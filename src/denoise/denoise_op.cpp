@@ -12,6 +12,7 @@
 #include <OpenImageIO/timer.h>
 
 #include "common/aov_layers.h"
+#include "common/echo.h"
 #include "common/memory_reuse.h"
 #include "common/parallel_chunks.h"
 #include "common/progress.h"
@@ -378,6 +379,8 @@ struct Inputs {
     /// "color" and the 3-channel layers that were finite as read, so that
     /// their channels in the frame need no repair when read again.
     std::set<std::string> read_finite;
+    /// The frame's channels whose non-finite values were reported when read.
+    std::set<int> reported_channels;
     /// Layers already made what the plugins are promised (LayerImages).
     std::set<std::string> conforming;
     const std::vector<float>& at(const std::string& name) const
@@ -465,20 +468,29 @@ bool read_inputs(const ImageBuf& in, const ROI& roi, const LayerChannels& channe
         }
     std::vector<std::vector<float>> read = read_channel_sets(in, roi, sets);
     out.color                            = std::move(read[0]);
+    auto reported                        = [&](const std::vector<int>& set) {
+        out.reported_channels.insert(set.begin(), set.end());
+    };
     if (repair_layer(out.color, sets[0].size(), roi, params.layers.color, params.warn,
                      label))
         out.read_finite.insert("color");
+    else if (sets[0].size() == 3)
+        reported(sets[0]);
     for (size_t i = 0; i < names.size(); ++i) {
         const std::string& name      = names[i];
         const std::string file_layer = params.layers.file_layer(name);
         std::vector<float> data      = std::move(read[i + 1]);
         if (repair_layer(data, sets[i + 1].size(), roi, file_layer, params.warn, label))
             out.read_finite.insert(name);
+        else if (sets[i + 1].size() == 3)
+            reported(sets[i + 1]);
         if (name == "mask") {
             if (std::string problem =
                     check_mask(data, file_layer, own_layer(params, "mask"));
-                !problem.empty() && params.warn)
+                !problem.empty() && params.warn) {
                 params.warn(label + ": " + problem);
+                reported(sets[i + 1]);
+            }
             sanitise_mask(data);
         }
         out.layers[name] = std::move(data);
@@ -544,6 +556,11 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
         results[light].assign(n * 3, 0.0f);
         layers.outputs[name] = results[light].data();
     }
+    // The inputs are read-only to the plugin, and the next filter and the
+    // assembly read them again: those finite before must be finite after.
+    std::vector<std::string> finite_inputs;
+    for (const auto& [name, data] : inputs.layers)
+        if (all_finite(data.data(), data.size())) finite_inputs.push_back(name);
     OIIO::Timer run_time;
     const bool ran = plugin.run(inputs.width, inputs.height, layers, values, nthreads,
                                 error, progress);
@@ -568,14 +585,40 @@ bool run_filter(const FilterPlugin& plugin, const std::vector<double>& values,
                        light, pixel % size_t(inputs.width), pixel / size_t(inputs.width));
         return false;
     }
+    for (const std::string& name : finite_inputs) {
+        const std::vector<float>& data = inputs.at(name);
+        if (all_finite(data.data(), data.size())) continue;
+        error = format("filter '{}' ({}) wrote non-finite values into its input layer "
+                       "'{}', which it may only read; nothing was written (a bug in the "
+                       "plugin)",
+                       plugin.name(), plugin.path(), name);
+        return false;
+    }
     // Only the region's rows: the rest is blended away (or, with no blend,
     // the region is the whole frame).
     const PixelBox& box = region.box;
-    if (plugin.writes("indirect_lab") &&
-        !lab_to_rgb(*params.color, space, xyz_space,
-                    results["indirect"].data() + size_t(box.y_begin) * inputs.width * 3,
-                    inputs.width, box.y_end - box.y_begin, error))
-        return false;
+    if (plugin.writes("indirect_lab")) {
+        float* rows = results["indirect"].data() + size_t(box.y_begin) * inputs.width * 3;
+        const size_t count = size_t(box.y_end - box.y_begin) * inputs.width * 3;
+        if (!lab_to_rgb(*params.color, space, xyz_space, rows, inputs.width,
+                        box.y_end - box.y_begin, error))
+            return false;
+        // Finite Lab far outside any colour (L* = 1e30) converts to Inf or NaN.
+        if (!all_finite(rows, count)) {
+            const size_t pixel =
+                size_t(std::find_if(rows, rows + count,
+                                    [](float v) { return !std::isfinite(v); }) -
+                       rows) /
+                3;
+            error =
+                format("filter '{}' ({}) returned L*a*b* values that are no colour (they "
+                       "convert to non-finite RGB), the first at x={}, y={}; nothing was "
+                       "written (a bug in the plugin)",
+                       plugin.name(), plugin.path(), pixel % size_t(inputs.width),
+                       size_t(box.y_begin) + pixel / size_t(inputs.width));
+            return false;
+        }
+    }
     return true;
 }
 
@@ -1000,6 +1043,41 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
     return true;
 }
 
+/// The layers the output copies from the input as they were (direct, the
+/// guides, the mask, depth, motion) with their non-finite values repaired
+/// as the filtered layers' were, each by the mean of its finite 3x3
+/// neighbours, and a warning naming the channels not reported when they
+/// were read: an output is finite.
+void repair_copied_channels(ImageBuf& out, const std::set<int>& reported,
+                            const DenoiseParams& params, const std::string& label,
+                            int nthreads)
+{
+    const float* pixels = float_pixels(out);
+    if (pixels &&
+        all_finite(pixels, size_t(out.spec().image_pixels()) * size_t(out.nchannels())))
+        return;
+    const ImageBufAlgo::PixelStats stats =
+        ImageBufAlgo::computePixelStats(out, {}, nthreads);
+    std::vector<std::string> channels;
+    long long count = 0, unreported = 0;
+    for (int c = 0; c < out.nchannels(); ++c)
+        if (const long long bad = stats.nancount[c] + stats.infcount[c]; bad > 0) {
+            count += bad;
+            if (reported.count(c)) continue;
+            channels.push_back(out.spec().channel_name(c));
+            unreported += bad;
+        }
+    if (count == 0) return;
+    ImageBufAlgo::fixNonFinite(out, out, ImageBufAlgo::NONFINITE_BOX3, nullptr, {},
+                               nthreads);
+    if (params.warn && unreported > 0)
+        params.warn(format("{}: {} non-finite value(s) in channel(s) {}, copied from the "
+                           "input, were each replaced by the mean of its finite 3x3 "
+                           "neighbours",
+                           label, unreported,
+                           echoed(OIIO::Strutil::join(channels, ", "))));
+}
+
 void add_denoise_metadata(ImageSpec& meta, const FilterSetup& filters,
                           const std::string& space)
 {
@@ -1197,6 +1275,7 @@ bool denoise(ImageBuf& dst, const ImageBuf& src, const DenoiseParams& given, ROI
     ImageBuf& out = in_place ? dst : copy;
     if (!assemble(out, *in, roi, channels, inputs, filtered, params, nthreads, error))
         return fail_plain(error);
+    repair_copied_channels(out, inputs.reported_channels, params, label, nthreads);
     times.assembly = stage.lap();
     add_denoise_metadata(out.specmod(), filters, space);
     add_window_metadata(out.specmod(), params);

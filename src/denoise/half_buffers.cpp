@@ -42,21 +42,28 @@ std::vector<float> box_mean(const std::vector<float>& v, int w, int h, int r)
     return out;
 }
 
-bool same_layout(const ImageBuf& a, const ImageBuf& b, std::string& error)
+/// A data window as OpenEXR prints it: (xmin, ymin) - (xmax, ymax).
+std::string data_window(const ImageSpec& spec)
+{
+    return Strutil::fmt::format("({}, {}) - ({}, {})", spec.x, spec.y,
+                                spec.x + spec.width - 1, spec.y + spec.height - 1);
+}
+
+bool same_layout(const ImageBuf& a, const ImageBuf& b, const std::string& name_a,
+                 const std::string& name_b, std::string& error)
 {
     const ImageSpec &sa = a.spec(), &sb = b.spec();
     if (a.deep() || b.deep())
         error = "takes flat renders; --flatten deep ones first";
     else if (sa.x != sb.x || sa.y != sb.y || sa.width != sb.width ||
              sa.height != sb.height)
-        error = Strutil::fmt::format("'{}' is {}x{} but '{}' is {}x{}: two renders of "
-                                     "one frame have the same data window",
-                                     a.name(), sa.width, sa.height, b.name(), sb.width,
-                                     sb.height);
+        error = Strutil::fmt::format("'{}' has the data window {} but '{}' {}: two "
+                                     "renders of one frame have the same data window",
+                                     name_a, data_window(sa), name_b, data_window(sb));
     else if (sa.channelnames != sb.channelnames)
         error = Strutil::fmt::format("'{}' and '{}' have different channels: two renders "
                                      "of one frame have the same passes",
-                                     a.name(), b.name());
+                                     name_a, name_b);
     return error.empty();
 }
 
@@ -87,7 +94,11 @@ bool merge_halves(ImageBuf& dst, const ImageBuf& a, const ImageBuf& b,
         dst.errorfmt("{}", message);
         return false;
     };
-    if (!same_layout(a, b, error)) return fail(error);
+    const std::string name_a =
+        params.name_a.empty() ? std::string(a.name()) : params.name_a;
+    const std::string name_b =
+        params.name_b.empty() ? std::string(b.name()) : params.name_b;
+    if (!same_layout(a, b, name_a, name_b, error)) return fail(error);
     ImageBuf mean = ImageBufAlgo::add(a, b, {}, nthreads);
     mean          = ImageBufAlgo::mul(mean, 0.5f, {}, nthreads);
     if (mean.has_error()) return fail(mean.geterror());
@@ -110,7 +121,7 @@ bool merge_halves(ImageBuf& dst, const ImageBuf& a, const ImageBuf& b,
             if (has_layer(spec, half))
                 return fail(Strutil::fmt::format(
                     "'{}' already has a layer '{}': it has half buffers of its own",
-                    a.name(), half));
+                    name_a, half));
         std::vector<float> va = read_channels(a, a.roi(), channels);
         std::vector<float> vb = read_channels(b, b.roi(), channels);
         any_difference |= va != vb;
@@ -127,7 +138,7 @@ bool merge_halves(ImageBuf& dst, const ImageBuf& a, const ImageBuf& b,
         return fail(Strutil::fmt::format(
             "'{}' and '{}' are the same render: the halves must come from different "
             "seeds (Cycles: Render Properties > Sampling > Seed)",
-            a.name(), b.name()));
+            name_a, name_b));
     // Append the halves as new float layers after every channel of the mean.
     ImageSpec added(w, h, int(names.size() * 3), TypeFloat);
     added.x = spec.x, added.y = spec.y;
@@ -145,7 +156,7 @@ bool merge_halves(ImageBuf& dst, const ImageBuf& a, const ImageBuf& b,
     if (!ImageBufAlgo::channel_append(dst, mean, halves, {}, nthreads)) return false;
     dst.specmod().extra_attribs = a.spec().extra_attribs;
     dst.specmod().attribute("gkdenoise:halves",
-                            Strutil::fmt::format("{} | {}", a.name(), b.name()));
+                            Strutil::fmt::format("{} | {}", name_a, name_b));
     return true;
 }
 

@@ -24,6 +24,7 @@ constexpr int kHalvesVarianceRadius = 2;
 struct HalvesParams {
     std::vector<HalvedLayer> layers;
     int variance_radius = kHalvesVarianceRadius;
+    std::string name_a, name_b; // in messages and metadata; "": the images' names
 };
 
 /// Writes into `dst` the two renders `a` and `b` (same channels and data

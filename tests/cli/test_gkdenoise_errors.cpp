@@ -1,5 +1,7 @@
 // Errors and messages of the real gkdenoise binary: each is a clear message,
 // a non-zero exit status, and no output file.
+#include <limits>
+
 #include <catch2/catch.hpp>
 
 #include <OpenImageIO/filesystem.h>
@@ -90,6 +92,56 @@ TEST_CASE("a NaN returned by a plugin is refused, naming the plugin, and nothing
                              Catch::Contains("1 non-finite value") &&
                              Catch::Contains("x=5, y=0"));
     CHECK_FALSE(test::file_exists(out));
+}
+
+TEST_CASE("a plugin's finite Lab that is no colour, or a NaN written into its input, "
+          "is refused",
+          "[errors]")
+{
+    const std::string in = render_file("for_scribble.exr");
+    for (const auto& [plugin, message] :
+         {std::pair<std::string, std::string>{"huge_lab", "convert to non-finite RGB"},
+          {"scribble", "wrote non-finite values into its input layer 'indirect_lab'"}}) {
+        const std::string out = test::scratch(plugin + ".exr");
+        test::RunResult r     = test::gkdenoise(
+                in + " --denoise:filter=" + plugin + " -o " + out,
+                std::string("GKDENOISE_PLUGIN_PATH=") + GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+        INFO(r.output);
+        CHECK(r.status != 0);
+        CHECK_THAT(r.output, Catch::Contains("filter '" + plugin + "'") &&
+                                 Catch::Contains(message));
+        CHECK_FALSE(test::file_exists(out));
+    }
+}
+
+TEST_CASE("NaN in the layers --denoise copies is repaired with a warning naming them",
+          "[errors]")
+{
+    // direct, the depth and the variance are copied to the output as read.
+    ImageBuf src    = test::make_render({32, 32});
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (const char* channel : {"direct.G", "depth.Z", "variance.R"}) {
+        const int c = src.spec().channelindex(channel);
+        REQUIRE(c >= 0);
+        ImageBufAlgo::fill(src, {nan}, ROI(3, 4, 2, 3, 0, 1, c, c + 1));
+    }
+    const std::string in  = test::scratch("nan_copied.exr"),
+                      out = test::scratch("nan_copied_out.exr");
+    test::write_image(src, in);
+    test::RunResult r = test::gkdenoise(in + " --denoise -o " + out);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    // direct, which the filter reads, is reported once, when it is read.
+    CHECK_THAT(r.output, Catch::Contains("1 non-finite pixel(s) in layer 'direct'") &&
+                             Catch::Contains("2 non-finite value(s) in channel(s) "
+                                             "depth.Z, variance.R, copied"));
+    ImageBuf result(out);
+    const ImageBufAlgo::PixelStats stats = ImageBufAlgo::computePixelStats(result);
+    for (int c = 0; c < result.nchannels(); ++c) {
+        INFO(result.spec().channel_name(c));
+        CHECK(stats.nancount[c] == 0);
+        CHECK(stats.infcount[c] == 0);
+    }
 }
 
 TEST_CASE("a plugin that crashes in run is named, and leaves no output or temporary",
@@ -450,4 +502,75 @@ TEST_CASE("a denoised file keeps each channel's storage format", "[binary]")
     CHECK(spec.channelformat(spec.channelindex("depth.Z")) == TypeFloat);
     CHECK(spec.channelformat(spec.channelindex("R")) == TypeHalf);
     CHECK(spec.channelformat(spec.channelindex("indirect_denoised.R")) == TypeHalf);
+}
+
+namespace {
+
+/// make_render's image with NaN at pixel (3, 2) of `channels`.
+ImageBuf render_with_nan(const test::RenderOptions& options,
+                         std::initializer_list<const char*> channels)
+{
+    ImageBuf src = test::make_render(options);
+    for (const char* channel : channels) {
+        const int c = src.spec().channelindex(channel);
+        REQUIRE(c >= 0);
+        ImageBufAlgo::fill(src, {std::numeric_limits<float>::quiet_NaN()},
+                           ROI(3, 4, 2, 3, 0, 1, c, c + 1));
+    }
+    return src;
+}
+
+bool has_nonfinite(const ImageBuf& image)
+{
+    const ImageBufAlgo::PixelStats stats = ImageBufAlgo::computePixelStats(image);
+    for (int c = 0; c < image.nchannels(); ++c)
+        if (stats.nancount[c] + stats.infcount[c] > 0) return true;
+    return false;
+}
+
+} // namespace
+
+TEST_CASE(
+    "NaN into --halves and --deepmatch is repaired with a warning; --rmslab refuses it",
+    "[errors]")
+{
+    test::RenderOptions first, second;
+    second.seed            = 2;
+    const std::string a    = test::scratch("nan_half_a.exr"),
+                      b    = test::scratch("nan_half_b.exr"),
+                      deep = test::scratch("nan_deep.exr");
+    const ImageBuf clean_b = test::make_render(second);
+    // Half buffers are made from renders without a variance layer.
+    auto without_variance = [](const ImageBuf& render) {
+        std::vector<int> kept;
+        for (int c = 0; c < render.nchannels(); ++c)
+            if (!OIIO::Strutil::starts_with(render.spec().channel_name(c), "variance."))
+                kept.push_back(c);
+        return ImageBufAlgo::channels(render, int(kept.size()), kept);
+    };
+    test::write_image(without_variance(render_with_nan(first, {"R", "indirect.G"})), a);
+    test::write_image(without_variance(clean_b), b);
+    test::write_image(test::make_deep_render(clean_b), deep);
+
+    const std::string halves = test::scratch("nan_halves.exr");
+    test::RunResult r        = test::gkdenoise(a + " " + b + " --halves -o " + halves);
+    INFO(r.output);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("--halves: '" + a + "' has 2 NaN or Inf"));
+    ImageBuf merged(halves);
+    REQUIRE(merged.read());
+    CHECK_FALSE(has_nonfinite(merged));
+
+    const std::string matched = test::scratch("nan_matched.exr");
+    r = test::gkdenoise(deep + " " + a + " --deepmatch -o " + matched);
+    REQUIRE(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("--deepmatch: '" + a + "' has 2 NaN or Inf"));
+    ImageBuf deep_out(matched);
+    REQUIRE(deep_out.read());
+    CHECK_FALSE(has_nonfinite(ImageBufAlgo::flatten(deep_out)));
+
+    r = test::gkdenoise(a + " " + b + " --rmslab");
+    CHECK(r.status != 0);
+    CHECK_THAT(r.output, Catch::Contains("--rmslab: '" + a + "' has 2 NaN or Inf") &&
+                             !Catch::Contains("nan\n"));
 }

@@ -21,6 +21,8 @@ gk_add_test_plugin(tiny GKD_FILTER_API_VERSION out_of_tree_plugin.c)
 gk_add_test_plugin(from_the_future "GKD_FILTER_API_VERSION+1" out_of_tree_plugin.c)
 gk_add_test_plugin(version_one 1 v1_plugin.c)
 gk_add_test_plugin(poison GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_POISON)
+gk_add_test_plugin(huge_lab GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_HUGE_LAB)
+gk_add_test_plugin(scribble GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_SCRIBBLE)
 gk_add_test_plugin(crash GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_CRASH)
 gk_add_test_plugin(huge_radius GKD_FILTER_API_VERSION out_of_tree_plugin.c
                    TEST_PLUGIN_HUGE_RADIUS)

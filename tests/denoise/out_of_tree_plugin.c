@@ -2,7 +2,8 @@
  * C, to show that <gkdenoise/filter_plugin.h> and its export macro compile as
  * C: out = gain * Lab. The CMake file builds it under several names and API
  * versions to exercise the host's checks, and as "poison", which returns a
- * NaN, to exercise gkdenoise's check of what plugins return. The other
+ * NaN, "huge_lab", which returns L* = 1e30, and "scribble", which writes a
+ * NaN into its input, to exercise gkdenoise's checks of what plugins do. The other
  * TEST_PLUGIN_ switches make the broken plugins a host must survive: one
  * that crashes in run, one declaring a radius range past any int, one whose
  * parameter count runs past its table. */
@@ -44,10 +45,17 @@ static int run(const gkd_filter_job* job)
 #ifdef TEST_PLUGIN_POISON
         if (i == 3 * 5 + 1) out[i] = 0.0f / 0.0f; /* a bug: one NaN, at pixel 5 */
 #endif
+#ifdef TEST_PLUGIN_HUGE_LAB
+        if (i == 3 * 5) out[i] = 1e30f; /* finite, but no colour: L* = 1e30 */
+#endif
         if (i % 4096 == 0 && job->progress &&
             job->progress(job->progress_context, (double)i / n))
             return GKD_RUN_CANCELLED;
     }
+#ifdef TEST_PLUGIN_SCRIBBLE
+    /* A bug: a NaN written into a read-only input, which the host reads again. */
+    if (n > 3 * 7) ((float*)lab)[3 * 7] = 0.0f / 0.0f;
+#endif
     return GKD_RUN_OK;
 }
 
