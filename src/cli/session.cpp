@@ -29,7 +29,8 @@ Session::Session(std::vector<std::string> args) : args_(std::move(args)) {}
 
 bool Session::fail(int token, const std::string& message)
 {
-    std::string frame = sequence_ ? format(" (frame {})", frame_) : "";
+    std::string frame =
+        sequence_ && frame_ != kNoFrame ? format(" (frame {})", frame_) : "";
     std::fprintf(stderr, "gkdenoise: error%s: %s\n%s\n", frame.c_str(), message.c_str(),
                  mark_token(args_, token).c_str());
     return false;
@@ -386,6 +387,9 @@ bool Session::frame_list(std::vector<int>& frames)
         }
     }
     sequence_ = wildcard;
+    if (!wildcard && range_token > 0)
+        return fail(range_token, "--frames runs a shot, but no image name has a frame "
+                                 "wildcard: name the files like shot.####.exr");
     if (!wildcard) return true;
     std::string error;
     if (range.empty())
@@ -403,34 +407,72 @@ std::vector<std::string> Session::frame_tokens(int frame) const
     return tokens;
 }
 
+namespace {
+
+/// A file a command line reads or writes, and the token that names it.
+struct NamedFile {
+    int token = 0;
+    std::string path;
+    bool output = false;
+};
+
+/// The files of `tokens` in order, up to the first token that is not a known
+/// command (run_frame reports that one, with the closest command).
+std::vector<NamedFile> named_files(const std::vector<std::string>& tokens)
+{
+    std::vector<NamedFile> files;
+    for (int i = 1; i < int(tokens.size()); ++i) {
+        std::string error;
+        CommandToken command;
+        const CommandSpec* spec = nullptr;
+        if (!is_command(tokens[i])) {
+            files.push_back({i, tokens[i], false});
+            continue;
+        }
+        if (!parse_command_token(tokens[i], command, error) ||
+            !(spec = find_command(command.name)))
+            break;
+        if (i + spec->nargs < int(tokens.size())) {
+            if (command.name == "-i") files.push_back({i + 1, tokens[i + 1], false});
+            if (command.name == "-o") files.push_back({i + 1, tokens[i + 1], true});
+        }
+        if (command.name == "--rmslab" && command.modifiers.count("out"))
+            files.push_back({i, command.modifiers["out"], true});
+        i += spec->nargs;
+    }
+    return files;
+}
+
+} // namespace
+
 // Before any filtering starts: every input of every frame exists, and every
 // output can be written. A shot then fails at once, not at frame 90.
 bool Session::check_files(const std::vector<std::string>& tokens)
 {
-    for (int i = 1; i < int(tokens.size()); ++i) {
-        std::string error, input, output;
-        int at = i;
-        CommandToken command;
-        const CommandSpec* spec = nullptr;
-        if (!is_command(tokens[i]))
-            input = tokens[i];
-        else if (!parse_command_token(tokens[i], command, error) ||
-                 !(spec = find_command(command.name)))
-            return true; // run_frame reports it, with the closest command
-        else {
-            if (i + spec->nargs < int(tokens.size())) {
-                if (command.name == "-i") input = tokens[at = i + 1];
-                if (command.name == "-o") output = tokens[at = i + 1];
-            }
-            if (command.name == "--rmslab" && command.modifiers.count("out"))
-                output = command.modifiers["out"];
-            i += spec->nargs;
-        }
-        if (!input.empty() && !Filesystem::exists(input))
-            return fail(at, format("cannot read '{}': no such file", input));
-        if (!output.empty() && !directory_is_writable(output, error))
-            return fail(at, format("cannot write '{}': {}", output, error));
+    for (const NamedFile& file : named_files(tokens)) {
+        std::string error;
+        if (!file.output && !Filesystem::exists(file.path))
+            return fail(file.token, format("cannot read '{}': no such file", file.path));
+        if (file.output && !directory_is_writable(file.path, error))
+            return fail(file.token, format("cannot write '{}': {}", file.path, error));
     }
+    return true;
+}
+
+// Every output of a shot has a frame wildcard: one without would be written
+// by every frame over the last.
+bool Session::check_outputs_differ(const std::vector<int>& frames)
+{
+    if (!sequence_ || frames.size() < 2) return true;
+    const std::vector<NamedFile> first  = named_files(frame_tokens(frames[0])),
+                                 second = named_files(frame_tokens(frames[1]));
+    for (size_t k = 0; k < first.size() && k < second.size(); ++k)
+        if (first[k].output && first[k].path == second[k].path)
+            return fail(first[k].token,
+                        format("{} frames are run, but the output '{}' has no frame "
+                               "wildcard, so each frame would overwrite the last: name "
+                               "it like out.####.exr",
+                               frames.size(), first[k].path));
     return true;
 }
 
@@ -471,17 +513,17 @@ int Session::run_all()
         return 1;
     }
     std::vector<int> frames;
-    if (!frame_list(frames)) return 1;
+    if (!frame_list(frames) || !check_outputs_differ(frames)) return 1;
     if (!sequence_) frames = {0};
     for (int frame : frames) {
-        frame_ = sequence_ ? frame : -1;
+        frame_ = sequence_ ? frame : kNoFrame;
         if (!check_files(frame_tokens(frame))) return 1;
     }
     // Options given once apply to every frame from where they stand, so each
     // frame starts from the same defaults rather than the last frame's.
     const Options defaults = options;
     for (int frame : frames) {
-        frame_  = sequence_ ? frame : -1;
+        frame_  = sequence_ ? frame : kNoFrame;
         options = defaults;
         if (!run_frame(frame_tokens(frame))) return 1;
         if (stopped_) return 0;

@@ -2,6 +2,7 @@
 // left-to-right run over one command line (once per frame of a sequence).
 #pragma once
 
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -117,6 +118,7 @@ private:
     /// The command line of `frame`, wildcards replaced.
     std::vector<std::string> frame_tokens(int frame) const;
     bool check_files(const std::vector<std::string>& tokens);
+    bool check_outputs_differ(const std::vector<int>& frames);
     void warn_unused();
 
     std::vector<std::string> args_; // as given, for error marking
@@ -125,11 +127,12 @@ private:
     std::unique_ptr<ColorContext> color_;
     std::unique_ptr<OIIO::ColorConfig> oiio_color_;
     std::unique_ptr<PluginRegistry> plugins_;
-    bool stopped_           = false;
-    double reading_seconds_ = 0;     // by the command running, of files it read itself
-    bool sequence_          = false; // the command line has frame wildcards
-    int frame_              = -1;    // frame number being run, -1 without a sequence
-    std::set<std::string> window_sources_;            // the sequences a window reads
+    bool stopped_                 = false;
+    double reading_seconds_       = 0; // by the command running, of files it read itself
+    bool sequence_                = false; // the command line has frame wildcards
+    static constexpr int kNoFrame = std::numeric_limits<int>::min();
+    int frame_                    = kNoFrame; // the frame being run, in a sequence
+    std::set<std::string> window_sources_;    // the sequences a window reads
     std::map<std::string, CachedFrame> window_cache_; // file name -> image
 };
 

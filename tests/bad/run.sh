@@ -9,6 +9,7 @@ work=$(mktemp -d); gen=$(mktemp -d); trap 'rm -rf "$work" "$gen"' EXIT
 # The binary cases, made here rather than committed.
 "$gkrender" --res 12x12 --spp 2 -q -o "$gen/small.exr" || { echo "FAIL: render"; exit 1; }
 head -c 2000 "$gen/small.exr" >"$gen/truncated.exr"
+cp "$gen/small.exr" "$gen/shot.0001.exr"; cp "$gen/small.exr" "$gen/shot.0002.exr"
 : >"$gen/empty.exr"
 echo "not an image" >"$gen/text.exr"
 oiiotool --pattern constant:color=0.5,0.5,0.5 16x16 3 -d float -o "$gen/plain_rgb.exr"
