@@ -4,6 +4,7 @@
 // is written as one key per frame.
 #pragma once
 
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -26,18 +27,20 @@ public:
     size_t size() const { return keys_.size(); }
     double frame(size_t k) const { return keys_[k].first; }
 
-    /// The value at `frame`. Requires a key.
+    /// The value at `frame`. Requires a key. A binary search: a shot's
+    /// validation looks up every key, and 200k keys took minutes by a scan.
     T at(double frame) const
     {
         if (frame <= keys_.front().first) return keys_.front().second;
-        for (size_t k = 1; k < keys_.size(); ++k)
-            if (frame < keys_[k].first) {
-                const auto& [f0, v0] = keys_[k - 1];
-                const auto& [f1, v1] = keys_[k];
-                const float t        = float((frame - f0) / (f1 - f0));
-                return v0 + (v1 - v0) * t;
-            }
-        return keys_.back().second;
+        // The first key after `frame`; the one before it is at or before.
+        const auto next = std::upper_bound(
+            keys_.begin() + 1, keys_.end(), frame,
+            [](double f, const std::pair<double, T>& key) { return f < key.first; });
+        if (next == keys_.end()) return keys_.back().second;
+        const auto& [f0, v0] = *(next - 1);
+        const auto& [f1, v1] = *next;
+        const float t        = float((frame - f0) / (f1 - f0));
+        return v0 + (v1 - v0) * t;
     }
 
 private:

@@ -551,35 +551,85 @@ void read_render(const json& j, const std::string& file, RenderSettings& s)
 /// and values are echoed in messages by recursion.
 constexpr int kDeepestNesting = 64;
 
-/// A parser callback that refuses a key given twice in one object (the JSON
-/// standard leaves it open, and nlohmann keeps the last silently) and
-/// nesting past kDeepestNesting (60000 levels of '[' crashed the message
-/// that echoed them).
-json::parser_callback_t check_while_parsing(const std::string& path)
-{
-    auto keys = std::make_shared<std::vector<std::set<std::string>>>();
-    return [keys, path](int depth, json::parse_event_t event, json& parsed) {
-        if ((event == json::parse_event_t::object_start ||
-             event == json::parse_event_t::array_start) &&
-            depth >= kDeepestNesting)
+/// Builds the document as nlohmann's own parser does, and refuses a key
+/// given twice in one object (the JSON standard leaves it open, and nlohmann
+/// keeps the last silently) and nesting past kDeepestNesting (60000 levels of
+/// '[' crashed the message that echoed them). A SAX handler, not a parser
+/// callback: nlohmann 3.11's callback parser scans the enclosing array at
+/// the end of every object, which took 6 s for a shot's 200k camera keys.
+class CheckedDomBuilder {
+public:
+    using Dom = nlohmann::detail::json_sax_dom_parser<json>;
+
+    CheckedDomBuilder(json& root, const std::string& path) : dom_(root), path_(path) {}
+
+    bool null() { return dom_.null(); }
+    bool boolean(bool v) { return dom_.boolean(v); }
+    bool number_integer(json::number_integer_t v) { return dom_.number_integer(v); }
+    bool number_unsigned(json::number_unsigned_t v) { return dom_.number_unsigned(v); }
+    bool number_float(json::number_float_t v, const json::string_t& s)
+    {
+        return dom_.number_float(v, s);
+    }
+    bool string(json::string_t& v) { return dom_.string(v); }
+    bool binary(json::binary_t& v) { return dom_.binary(v); }
+    bool start_object(std::size_t n)
+    {
+        nest();
+        keys_.emplace_back();
+        return dom_.start_object(n);
+    }
+    bool key(json::string_t& k)
+    {
+        if (!keys_.back().insert(k).second)
+            throw SceneError(format("{}: key '{}' is given twice in one object; keep one",
+                                    path_, echoed(k)));
+        return dom_.key(k);
+    }
+    bool end_object()
+    {
+        --depth_;
+        keys_.pop_back();
+        return dom_.end_object();
+    }
+    bool start_array(std::size_t n)
+    {
+        nest();
+        return dom_.start_array(n);
+    }
+    bool end_array()
+    {
+        --depth_;
+        return dom_.end_array();
+    }
+    template <class Exception>
+    bool parse_error(std::size_t position, const std::string& token, const Exception& e)
+    {
+        return dom_.parse_error(position, token, e); // throws e
+    }
+
+private:
+    void nest()
+    {
+        if (++depth_ > kDeepestNesting)
             throw SceneError(format("{}: objects and arrays nest more than {} deep; a "
                                     "scene needs a few levels (docs/scene-format.md)",
-                                    path, kDeepestNesting));
-        if (event == json::parse_event_t::object_start) keys->emplace_back();
-        if (event == json::parse_event_t::object_end) keys->pop_back();
-        if (event == json::parse_event_t::key && !keys->empty() &&
-            !keys->back().insert(parsed.get<std::string>()).second)
-            throw SceneError(format("{}: key '{}' is given twice in one object; keep "
-                                    "one",
-                                    path, echoed(parsed.get<std::string>())));
-        return true;
-    };
-}
+                                    path_, kDeepestNesting));
+    }
+
+    Dom dom_;
+    const std::string& path_;
+    std::vector<std::set<std::string>> keys_;
+    int depth_ = 0;
+};
 
 json parse_json(const std::string& text, const std::string& path)
 {
     try {
-        return json::parse(text, check_while_parsing(path));
+        json root;
+        CheckedDomBuilder builder(root, path);
+        json::sax_parse(text, &builder);
+        return root;
     } catch (const json::parse_error& e) {
         // nlohmann reports a byte offset; users want the line.
         size_t upto = std::min<size_t>(e.byte, text.size());

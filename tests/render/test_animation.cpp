@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "render/keyframes.h"
+#include "render/rng.h"
 #include "test_scenes.h"
 
 using namespace gk;
@@ -77,6 +78,36 @@ TEST_CASE("keyed values are linear between keys and held outside them")
     CHECK(k.at(4) == 0);
     CHECK(k.at(100) == 0);
     CHECK(Keyframes<float>(7).at(3) == 7);
+}
+
+TEST_CASE("a keyed value's search equals a scan of its keys, on keys and between them")
+{
+    // The naive reference: the last key at or before the frame and the next.
+    Keyframes<float> k;
+    std::vector<std::pair<double, float>> keys;
+    Rng rng(5, 6);
+    double frame = -3;
+    for (int i = 0; i < 200; ++i) {
+        frame += 0.25 + 2 * rng.uniform();
+        keys.push_back({frame, 10 * rng.uniform() - 5});
+        k.add(keys.back().first, keys.back().second);
+    }
+    auto scan = [&](double f) {
+        if (f <= keys.front().first) return keys.front().second;
+        for (size_t i = 1; i < keys.size(); ++i)
+            if (f < keys[i].first) {
+                const float t =
+                    float((f - keys[i - 1].first) / (keys[i].first - keys[i - 1].first));
+                return keys[i - 1].second + (keys[i].second - keys[i - 1].second) * t;
+            }
+        return keys.back().second;
+    };
+    for (const auto& key : keys)
+        REQUIRE(k.at(key.first) == scan(key.first));
+    for (int i = 0; i < 5000; ++i) {
+        const double f = -10 + (frame + 20) * rng.uniform();
+        REQUIRE(k.at(f) == scan(f));
+    }
 }
 
 TEST_CASE("a camera pan by a known angle gives the analytic pixel motion")
