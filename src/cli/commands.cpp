@@ -155,6 +155,7 @@ bool action_output(Session& s, const Invocation& inv)
     const bool exr = Strutil::iends_with(inv.args[0], ".exr");
     if (exr && !compression.empty() && !check_exr_compression(compression, error))
         return s.fail(inv.token, "-o: " + error);
+    if (!s.read_if_unread(s.stack.back())) return false;
     return s.write(s.stack.back(), inv.args[0], inv.token + 1, type, compression);
 }
 

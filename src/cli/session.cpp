@@ -69,6 +69,14 @@ bool Session::read_header(const std::string& filename, int token, StackImage& im
                                "this machine has {:.1f} GB",
                                filename, buf->spec().width, buf->spec().height,
                                buf->spec().nchannels, bytes / 1e9, physical / 1e9));
+        // OpenEXR multi-part files (Nuke's, a stereo pair) hold layers in
+        // later parts that a reader of the first part would never see.
+        if (const int parts = buf->nsubimages(); parts > 1)
+            warn(format(
+                "'{}' has {} parts (subimages); gkdenoise reads the first, '{}', "
+                "only: merge the parts into one (for two: oiiotool -a IN --sisplit "
+                "--chappend -o OUT)",
+                filename, parts, buf->spec().get_string_attribute("name", "unnamed")));
     }
     image        = StackImage{buf, {}, filename, token};
     image.unread = true;
@@ -77,16 +85,19 @@ bool Session::read_header(const std::string& filename, int token, StackImage& im
 
 namespace {
 
-/// Whether the first command after `token` that uses the stack is --denoise:
-/// options (-v, --threads N, --colorconfig FILE...) in between do not.
-bool next_is_denoise(const std::vector<std::string>& args, int token)
+/// Whether the first command after `token` that uses the stack reads the
+/// image's header only (--info) or reads its pixels itself (--denoise, which
+/// reads them with room for its own channels): options (-v, --threads N,
+/// --colorconfig FILE...) in between do not count. Any other command reads
+/// the pixels when it takes the image (Session::pop, -o).
+bool next_reads_pixels_itself(const std::vector<std::string>& args, int token)
 {
     for (size_t next = size_t(token) + 1; next < args.size();) {
         CommandToken command;
         std::string error;
         if (!is_command(args[next]) || !parse_command_token(args[next], command, error))
             return false;
-        if (command.name == "--denoise") return true;
+        if (command.name == "--denoise" || command.name == "--info") return true;
         const CommandSpec* spec = find_command(command.name);
         if (!spec || (spec->group != "Options" && spec->name != "--colorconfig"))
             return false;
@@ -167,7 +178,7 @@ bool Session::push_file(const std::string& filename, int token)
     } else if (window_sources_.count(args_[size_t(token)])) {
         if (!read_pixels(image, {})) return false;
         window_cache_[filename] = {image, true}; // a later frame's neighbour
-    } else if (!next_is_denoise(args_, token) && !read_pixels(image, {})) {
+    } else if (!next_reads_pixels_itself(args_, token) && !read_pixels(image, {})) {
         return false;
     }
     stack.push_back(std::move(image));
@@ -225,7 +236,14 @@ bool Session::pop(int n, int token, const std::string& who, std::vector<StackIma
                            stack.size() == 1 ? "is" : "are", stack.size()));
     out.assign(stack.end() - n, stack.end());
     stack.resize(stack.size() - n);
+    for (StackImage& image : out)
+        if (!read_if_unread(image)) return false;
     return true;
+}
+
+bool Session::read_if_unread(StackImage& image)
+{
+    return !image.unread || read_pixels(image, {});
 }
 
 const ColorContext* Session::color(int token)

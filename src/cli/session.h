@@ -86,6 +86,9 @@ public:
     void push(StackImage image) { stack.push_back(std::move(image)); }
     /// Pops `n` images (bottom first in the result), or fails naming `who`.
     bool pop(int n, int token, const std::string& who, std::vector<StackImage>& out);
+    /// Reads the pixels of `image` if it has only its header (an image that
+    /// --info described, or one left for --denoise to read).
+    bool read_if_unread(StackImage& image);
 
     /// The colour context of the config in force (loaded once per config).
     const ColorContext* color(int token);

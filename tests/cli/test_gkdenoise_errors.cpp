@@ -1,5 +1,6 @@
 // Errors and messages of the real gkdenoise binary: each is a clear message,
 // a non-zero exit status, and no output file.
+#include <filesystem>
 #include <limits>
 
 #include <catch2/catch.hpp>
@@ -573,4 +574,40 @@ TEST_CASE(
     CHECK(r.status != 0);
     CHECK_THAT(r.output, Catch::Contains("--rmslab: '" + a + "' has 2 NaN or Inf") &&
                              !Catch::Contains("nan\n"));
+}
+
+TEST_CASE(
+    "an --info reads the header only: a truncated file is described; parts are named",
+    "[errors]")
+{
+    const std::string whole = test::scratch("info_whole.exr"),
+                      cut   = test::scratch("info_truncated.exr");
+    test::write_image(test::make_render({64, 64}), whole);
+    REQUIRE(OIIO::Filesystem::copy(whole, cut));
+    std::filesystem::resize_file(cut, std::filesystem::file_size(whole) / 2);
+    test::RunResult r = test::gkdenoise(cut + " --info");
+    INFO(r.output);
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output, Catch::Contains("64 x   64") && Catch::Contains("indirect.G"));
+    // A command that needs the pixels still reads them, and fails clearly.
+    r = test::gkdenoise(cut + " --info -o " + test::scratch("info_out.exr"));
+    CHECK(r.status != 0);
+    CHECK_THAT(r.output, Catch::Contains("cannot read '" + cut + "'"));
+
+    const std::string parts = test::scratch("info_parts.exr");
+    ImageBuf first(whole), second(whole);
+    REQUIRE(first.read());
+    REQUIRE(second.read());
+    auto out = OIIO::ImageOutput::create(parts);
+    REQUIRE(out);
+    const ImageSpec specs[2] = {first.spec(), second.spec()};
+    REQUIRE(out->open(parts, 2, specs));
+    REQUIRE(first.write(out.get()));
+    REQUIRE(out->open(parts, specs[1], OIIO::ImageOutput::AppendSubimage));
+    REQUIRE(second.write(out.get()));
+    REQUIRE(out->close());
+    r = test::gkdenoise(parts + " --info");
+    CHECK(r.status == 0);
+    CHECK_THAT(r.output,
+               Catch::Contains("has 2 parts") && Catch::Contains("reads the first"));
 }
