@@ -69,6 +69,21 @@ extern "C" void report_crash(int signal_number, siginfo_t* info, void*)
     if (sent) ::raise(signal_number);
 }
 
+/// exit() inside attributed code (a plugin's run or static constructors)
+/// would end the program with the plugin's status, often 0, having written
+/// nothing: it is reported, and the program fails.
+void report_exit_in_attributed_code()
+{
+    if (!g_attributed.load(std::memory_order_seq_cst)) return;
+    write_text(program_invocation_short_name);
+    write_text(": error: exit() was called in ");
+    write_text(g_culprit);
+    write_text("; the output being made was not written. The fault is in that code: "
+               "report it to its author, or run without it.\n");
+    remove_temporaries_in_signal_handler();
+    ::_exit(1);
+}
+
 /// An alternate stack for this thread if it has none (a sanitizer may have
 /// made one), so that a stack overflow still reaches the handler.
 void ensure_alternate_stack()
@@ -88,6 +103,7 @@ void install_crash_handlers()
     static std::once_flag once;
     std::call_once(once, [] {
         ensure_alternate_stack();
+        std::atexit(report_exit_in_attributed_code);
         for (size_t i = 0; i < kNumSignals; ++i) {
             struct sigaction action {};
             action.sa_sigaction = report_crash;

@@ -18,6 +18,7 @@
 #include <OpenImageIO/sysutil.h>
 
 #include "common/crash_report.h"
+#include "common/echo.h"
 #include "common/spelling.h"
 #include "denoise/pixel_repair.h"
 
@@ -282,23 +283,32 @@ std::string check_layers(const std::vector<gkd_layer_desc>& layers, bool outputs
     return "";
 }
 
-/// The API version a descriptor was built for. Version 1 descriptors began
-/// with `int api_version` where version 2 has `size_t struct_size`, which is
-/// never below the size of the version 2 struct: a smaller first field is an
-/// old descriptor's version.
+/// The API version a descriptor was built for, or 0 where its layout is
+/// no version's. Version 1 descriptors began with `int api_version` where
+/// version 2 has `size_t struct_size`, which is never below the size of the
+/// version 2 struct: a smaller first field is an old descriptor's version,
+/// and that can only be 1 (a struct_size of 2, or a version 1 layout that
+/// claims version 2, would be read past its end).
 int descriptor_version(const gkd_filter_plugin& d)
 {
     if (d.struct_size >= offsetof(gkd_filter_plugin, run) + sizeof(d.run))
         return d.api_version;
     int old_version = 0;
     std::memcpy(&old_version, &d, sizeof(int));
-    return old_version;
+    return old_version == 1 ? 1 : 0;
 }
 
 /// Checks the descriptor's own fields, before its tables are copied.
 std::string check_header(const gkd_filter_plugin& d, const std::string& file_name)
 {
     const int version = descriptor_version(d);
+    if (version == 0)
+        return "has a descriptor of no known layout (its struct_size, " +
+               std::to_string(d.struct_size) + ", is below the " +
+               std::to_string(sizeof(gkd_filter_plugin)) + " bytes of a version " +
+               std::to_string(GKD_FILTER_API_VERSION) +
+               " descriptor); rebuild the plugin against this gkdenoise's "
+               "<gkdenoise/filter_plugin.h>";
     if (version != GKD_FILTER_API_VERSION)
         return "was built for filter API version " + std::to_string(version) +
                ", but this gkdenoise uses version " +
@@ -511,9 +521,19 @@ bool FilterPlugin::run(int width, int height, const LayerImages& layers,
     job.region_y_end  = std::clamp(layers.region.y_end, job.region_y_begin + 1, height);
     job.region_pixels = layers.used;
     int status        = GKD_RUN_FAILED;
-    {
+    try {
         CrashAttribution culprit("filter plugin '" + name_ + "' (" + path_ + "), in run");
         status = desc_->run(&job);
+    } catch (const std::exception& e) {
+        error = "filter '" + name_ + "' (" + path_ +
+                ") let an exception out of run: " + echoed(e.what()) +
+                " (a plugin must catch it and return GKD_RUN_FAILED)";
+        return false;
+    } catch (...) {
+        error = "filter '" + name_ + "' (" + path_ +
+                ") let an exception of unknown type out of run (a plugin must catch it "
+                "and return GKD_RUN_FAILED)";
+        return false;
     }
     if (status == GKD_RUN_OK) return true;
     if (status == GKD_RUN_CANCELLED)
@@ -603,28 +623,49 @@ bool same_folder(const std::string& a, const std::string& b)
     return std::filesystem::equivalent(a, b, error);
 }
 
-/// Why `dir` must not be searched ("" if it may be): writable by others.
-std::string unsafe_folder(const std::string& dir)
+/// Why `path` may have been put there by someone else ("" if not): it, or a
+/// folder above it, is writable by others than its owner. Checked on the
+/// real path, so that a symlink cannot lead out of the checked folders; a
+/// sticky folder (/tmp) lets others create entries but not replace ours.
+std::string writable_by_others(const std::string& path)
 {
-    struct stat st {};
-    if (::stat(dir.c_str(), &st) != 0 || !(st.st_mode & (S_IWGRP | S_IWOTH))) return "";
-    return OIIO::Strutil::fmt::format(
-        "plugin folder '{}' is writable by others than its owner (mode {:o}): not "
-        "searched, since anyone who can write there could run code in gkdenoise; "
-        "chmod go-w it",
-        dir, st.st_mode & 0777);
+    std::error_code error;
+    std::filesystem::path real = std::filesystem::canonical(path, error);
+    if (error) return "";
+    for (std::filesystem::path at = real;; at = at.parent_path()) {
+        struct stat st {};
+        if (::stat(at.c_str(), &st) != 0) return "";
+        const bool open_to_others = st.st_mode & (S_IWGRP | S_IWOTH);
+        const bool sticky_folder  = S_ISDIR(st.st_mode) && (st.st_mode & S_ISVTX);
+        if (open_to_others && !sticky_folder)
+            return OIIO::Strutil::fmt::format(
+                "'{}'{} is writable by others than its owner (mode {:o})", at.string(),
+                at == real && real != std::filesystem::path(path)
+                    ? OIIO::Strutil::fmt::format(" (where '{}' leads)", path)
+                    : "",
+                st.st_mode & 0777);
+        if (at == at.parent_path()) return "";
+    }
 }
 
-/// Why module file `path` must not be loaded ("" if it may be): writable by
-/// others than its owner, inside a folder that is not.
+/// Why `dir` must not be searched ("" if it may be).
+std::string unsafe_folder(const std::string& dir)
+{
+    const std::string why = writable_by_others(dir);
+    if (why.empty()) return "";
+    return OIIO::Strutil::fmt::format(
+        "plugin folder '{}' is not searched: {}, and anyone who can write there could "
+        "run code in gkdenoise; chmod go-w it",
+        dir, why);
+}
+
+/// Why module file `path` must not be loaded ("" if it may be).
 std::string unsafe_module(const std::string& path)
 {
-    struct stat st {};
-    if (::stat(path.c_str(), &st) != 0 || !(st.st_mode & (S_IWGRP | S_IWOTH))) return "";
-    return OIIO::Strutil::fmt::format(
-        "plugin '{}' is writable by others than its owner (mode {:o}): not loaded; "
-        "chmod go-w it",
-        path, st.st_mode & 0777);
+    const std::string why = writable_by_others(path);
+    if (why.empty()) return "";
+    return OIIO::Strutil::fmt::format("plugin '{}' is not loaded: {}; chmod go-w it",
+                                      path, why);
 }
 
 } // namespace

@@ -611,3 +611,24 @@ TEST_CASE(
     CHECK_THAT(r.output,
                Catch::Contains("has 2 parts") && Catch::Contains("reads the first"));
 }
+
+TEST_CASE("a plugin that calls exit() or throws from run fails the run, named",
+          "[errors]")
+{
+    const std::string in = render_file("for_exit.exr");
+    for (const auto& [plugin, message] :
+         {std::pair<std::string, std::string>{"exits", "exit() was called in filter "
+                                                       "plugin 'exits'"},
+          {"throws", "filter 'throws' (" + std::string(GK_TEST_OUT_OF_TREE_PLUGIN_DIR) +
+                         "/throws.so) let an exception out of run: boom across the C "
+                         "ABI"}}) {
+        const std::string out = test::scratch(plugin + "_out.exr");
+        test::RunResult r     = test::gkdenoise(
+                in + " --denoise:filter=" + plugin + " -o " + out,
+                std::string("GKDENOISE_PLUGIN_PATH=") + GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+        INFO(r.output);
+        CHECK(r.status == 1);
+        CHECK_THAT(r.output, Catch::Contains(message));
+        CHECK_FALSE(test::file_exists(out));
+    }
+}

@@ -24,6 +24,11 @@ gk_add_test_plugin(poison GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGI
 gk_add_test_plugin(huge_lab GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_HUGE_LAB)
 gk_add_test_plugin(scribble GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_SCRIBBLE)
 gk_add_test_plugin(crash GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_CRASH)
+gk_add_test_plugin(exits GKD_FILTER_API_VERSION out_of_tree_plugin.c TEST_PLUGIN_EXIT)
+gk_add_test_plugin(size_two GKD_FILTER_API_VERSION out_of_tree_plugin.c
+                   TEST_PLUGIN_STRUCT_SIZE_TWO)
+gk_add_test_plugin(old_layout_claims_two 1 v1_plugin.c V1_CLAIMED_VERSION=2)
+gk_add_test_plugin(throws GKD_FILTER_API_VERSION throwing_plugin.cpp)
 gk_add_test_plugin(huge_radius GKD_FILTER_API_VERSION out_of_tree_plugin.c
                    TEST_PLUGIN_HUGE_RADIUS)
 gk_add_test_plugin(overcounted GKD_FILTER_API_VERSION out_of_tree_plugin.c

@@ -3,10 +3,13 @@
  * C: out = gain * Lab. The CMake file builds it under several names and API
  * versions to exercise the host's checks, and as "poison", which returns a
  * NaN, "huge_lab", which returns L* = 1e30, and "scribble", which writes a
- * NaN into its input, to exercise gkdenoise's checks of what plugins do. The other
+ * NaN into its input, to exercise gkdenoise's checks of what plugins do;
+ * "exits" calls exit(0) in run and "size_two" declares a struct_size of 2. The other
  * TEST_PLUGIN_ switches make the broken plugins a host must survive: one
  * that crashes in run, one declaring a radius range past any int, one whose
  * parameter count runs past its table. */
+#include <stdlib.h>
+
 #include <gkdenoise/filter_plugin.h>
 
 /* One entry more than the table holds when TEST_PLUGIN_OVERCOUNTED: zeros,
@@ -52,6 +55,9 @@ static int run(const gkd_filter_job* job)
             job->progress(job->progress_context, (double)i / n))
             return GKD_RUN_CANCELLED;
     }
+#ifdef TEST_PLUGIN_EXIT
+    exit(0); /* a bug: ends the host, which has written nothing */
+#endif
 #ifdef TEST_PLUGIN_SCRIBBLE
     /* A bug: a NaN written into a read-only input, which the host reads again. */
     if (n > 3 * 7) ((float*)lab)[3 * 7] = 0.0f / 0.0f;
@@ -59,8 +65,14 @@ static int run(const gkd_filter_job* job)
     return GKD_RUN_OK;
 }
 
+#ifdef TEST_PLUGIN_STRUCT_SIZE_TWO
+#define STRUCT_SIZE 2 /* a bug: a size no descriptor has */
+#else
+#define STRUCT_SIZE sizeof(gkd_filter_plugin)
+#endif
+
 static const gkd_filter_plugin kPlugin = {
-    sizeof(gkd_filter_plugin),
+    STRUCT_SIZE,
     TEST_PLUGIN_API_VERSION,
     TEST_PLUGIN_NAME,
     "scales Lab by a gain (test plugin)",

@@ -205,6 +205,57 @@ TEST_CASE("a plugin built for API version 1 is refused naming versions 1 and 2")
     CHECK_THAT(error, Contains("uses version 2"));
 }
 
+TEST_CASE("a descriptor of no version's layout is refused, not read past its end")
+{
+    // struct_size 2, and version 1's layout claiming version 2: both smaller
+    // than a version 2 descriptor, neither version 1's.
+    const PluginRegistry registry =
+        registry_with_env_path(GK_TEST_OUT_OF_TREE_PLUGIN_DIR);
+    for (const char* name : {"size_two", "old_layout_claims_two"}) {
+        std::string error;
+        CHECK(registry.find(name, error) == nullptr);
+        CHECK_THAT(error, Contains(std::string(name) + ".so") &&
+                              Contains("descriptor of no known layout") &&
+                              Contains("rebuild the plugin"));
+    }
+}
+
+TEST_CASE("a plugin reached through a symlink or a folder writable by others is refused")
+{
+    // A 700 folder whose plugin is a symlink into a 777 one.
+    const std::string safe = folder_with_plugin("gk_link", "unused.so");
+    const std::string open = folder_with_plugin("gk_open_target", "tiny.so");
+    std::filesystem::permissions(open, std::filesystem::perms::all);
+    std::filesystem::remove(safe + "/tiny.so");
+    std::filesystem::create_symlink(open + "/tiny.so", safe + "/tiny.so");
+    std::string error;
+    {
+        const PluginRegistry registry = registry_with_env_path(safe);
+        CHECK(registry.find("tiny", error) == nullptr);
+        REQUIRE_FALSE(registry.warnings().empty());
+        CHECK_THAT(registry.warnings()[0], Contains("'" + open + "'") &&
+                                               Contains("writable by others") &&
+                                               Contains("is not loaded"));
+    }
+    // A 700 folder inside a 777 (not sticky) one.
+    const std::string inner = open + "/inner";
+    std::filesystem::create_directories(inner);
+    std::filesystem::permissions(inner, std::filesystem::perms::owner_all);
+    std::filesystem::copy_file(std::string(GK_TEST_OUT_OF_TREE_PLUGIN_DIR) + "/tiny.so",
+                               inner + "/tiny.so");
+    {
+        const PluginRegistry registry = registry_with_env_path(inner);
+        CHECK(registry.find("tiny", error) == nullptr);
+        REQUIRE_FALSE(registry.warnings().empty());
+        CHECK_THAT(registry.warnings()[0],
+                   Contains("'" + open + "' is writable by others") &&
+                       Contains("is not searched"));
+    }
+    std::filesystem::permissions(open, std::filesystem::perms::owner_all);
+    CHECK(registry_with_env_path(inner).find("tiny", error) != nullptr);
+    CHECK(registry_with_env_path(safe).find("tiny", error) != nullptr);
+}
+
 TEST_CASE("a plugin whose radius range no int holds is refused, naming the range")
 {
     const PluginRegistry registry =

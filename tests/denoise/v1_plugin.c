@@ -30,8 +30,20 @@ static int run(const void* job)
     return 0;
 }
 
-static const v1_filter_plugin kPlugin = {1, "version_one", "a version 1 plugin",
-                                         "Built against API version 1.", 0, NULL, 0, run};
+/* As "old_layout_claims_two", the version 1 layout with api_version 2: the
+ * host must not read it as a version 2 descriptor, past its end. */
+#ifndef V1_CLAIMED_VERSION
+#define V1_CLAIMED_VERSION 1
+#endif
+
+static const v1_filter_plugin kPlugin = {V1_CLAIMED_VERSION,
+                                         TEST_PLUGIN_NAME,
+                                         "a version 1 plugin",
+                                         "Built against API version 1.",
+                                         0,
+                                         NULL,
+                                         0,
+                                         run};
 
 GKD_PLUGIN_EXPORT const v1_filter_plugin* gkd_filter_plugin_entry(void)
 {
