@@ -561,11 +561,9 @@ void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
 /// A first Ctrl-C meanwhile ends the render after the pass in progress and
 /// lets the outputs be written, with their true spp; a second ends the
 /// program. False where that happened: no further frame should be rendered.
-bool render_frame(const Options& o, const SceneDesc& desc, int frame)
+bool render_frame(const Options& o, const SceneDesc& desc, int frame,
+                  const InterruptRequest& interrupt)
 {
-    InterruptRequest interrupt(
-        "\ngkrender: interrupted: finishing the pass in progress and writing what was "
-        "rendered (Ctrl-C again to quit at once, writing nothing)\n");
     const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
     RenderOptions ro;
     ro.threads         = o.threads;
@@ -627,7 +625,12 @@ void print_runstats(const SceneDesc& desc, const Options& o, double seconds)
 /// Every frame, or the still; the exit status.
 int render_all(const Options& o)
 {
-    const auto start              = std::chrono::steady_clock::now();
+    const auto start = std::chrono::steady_clock::now();
+    // From the start: a Ctrl-C while the scene and its VDB load is a request
+    // too, and the frame then renders its first pass and is written.
+    InterruptRequest interrupt(
+        "\ngkrender: interrupted: finishing the pass in progress and writing what was "
+        "rendered (Ctrl-C again to quit at once, writing nothing)\n");
     SceneDesc desc                = load_scene(o);
     const std::vector<int> frames = frames_to_render(o, desc);
     take_cameras_from_exr(desc, o, frames);
@@ -644,14 +647,14 @@ int render_all(const Options& o)
     };
     if (frames.empty()) {
         if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
-        if (!o.output.empty() && !render_frame(o, desc, -1))
+        if (!o.output.empty() && !render_frame(o, desc, -1, interrupt))
             return finished(kInterrupted);
         return finished(0);
     }
     for (int frame : frames) {
         const Options f = frame_options(o, frame);
         if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
-        if (!f.output.empty() && !render_frame(f, desc, frame)) {
+        if (!f.output.empty() && !render_frame(f, desc, frame, interrupt)) {
             if (frame != frames.back())
                 std::fprintf(stderr, "gkrender: the frames after %d were not rendered\n",
                              frame);

@@ -93,6 +93,26 @@ else
 fi
 no_temporaries "SIGINT during a render"
 
+# --- SIGINT while the scene loads: the frame renders a pass and is written
+# A shot of 200k camera keys takes about a second to read.
+awk 'BEGIN { printf "{\"camera\": {\"keys\": ["
+             for (k = 1; k <= 200000; ++k) printf "%s{\"frame\": %d, \"position\": [0, %g, 4]}", (k > 1 ? ", " : ""), k, (k % 7) * 0.1
+             printf "]}, \"medium\": {\"type\": \"homogeneous\"}}\n" }' >"$work/long_shot.json"
+env --default-signal=INT "$gkrender" --scene "$work/long_shot.json" --frames 5 --res 8x8 \
+    --spp 1048576 --no-guides -q -o "$work/loading.exr" 2>"$work/log" &
+pid=$!
+# Not catches_sigint: the signal must come while the keys are still read,
+# whether or not a handler is there yet.
+sleep 0.5
+if grep -q '^State:\s*[RS]' "/proc/$pid/status" 2>/dev/null; then
+    kill -INT $pid; wait $pid; status=$?
+    [ $status -eq 130 ] || fail "SIGINT while loading: exit status $status, not 130"
+    [ -e "$work/loading.exr" ] || { fail "SIGINT while loading: nothing was written"; cat "$work/log"; }
+else
+    wait $pid; fail "SIGINT while loading: the process was gone before the signal"
+fi
+no_temporaries "SIGINT while loading"
+
 # --- a second SIGINT ends the render at once, writing nothing ------------
 env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
     -o "$work/quit.exr" 2>"$work/log" &
