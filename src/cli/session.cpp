@@ -471,7 +471,7 @@ bool Session::check_files(const std::vector<std::string>& tokens)
         std::string error;
         if (!file.output && !Filesystem::exists(file.path))
             return fail(file.token, format("cannot read '{}': no such file", file.path));
-        if (file.output && !directory_is_writable(file.path, error))
+        if (file.output && !output_is_writable(file.path, error))
             return fail(file.token, format("cannot write '{}': {}", file.path, error));
     }
     return true;

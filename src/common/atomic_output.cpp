@@ -1,14 +1,18 @@
 #include "atomic_output.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <OpenImageIO/filesystem.h>
@@ -118,13 +122,30 @@ void remove_temporaries_in_signal_handler() noexcept
         if (slot.used.load(std::memory_order_acquire)) ::unlink(slot.path);
 }
 
+std::string output_target(const std::string& path)
+{
+    struct stat link {};
+    if (::lstat(path.c_str(), &link) != 0 || !S_ISLNK(link.st_mode)) return path;
+    char* real = ::realpath(path.c_str(), nullptr);
+    if (!real) return path;
+    std::string target = real;
+    std::free(real);
+    return target;
+}
+
 std::string temporary_sibling(const std::string& final_path)
 {
-    std::string dir = Filesystem::parent_path(final_path);
-    std::string stem =
-        Filesystem::filename(Filesystem::replace_extension(final_path, ""));
-    std::string ext  = Filesystem::extension(final_path);
+    const std::string target = output_target(final_path);
+    std::string dir          = Filesystem::parent_path(target);
+    std::string stem = Filesystem::filename(Filesystem::replace_extension(target, ""));
+    std::string ext  = Filesystem::extension(target);
     std::string name = Strutil::fmt::format(".{}.tmp{}{}", stem, ::getpid(), ext);
+    // The stem is cut where the temporary's name would pass NAME_MAX, which
+    // a valid final name of 250 bytes did: the PID keeps it unique.
+    if (name.size() > NAME_MAX) {
+        stem.resize(stem.size() - std::min(stem.size(), name.size() - NAME_MAX));
+        name = Strutil::fmt::format(".{}.tmp{}{}", stem, ::getpid(), ext);
+    }
     std::string path = dir.empty() ? name : dir + "/" + name;
     register_temporary(path);
     return path;
@@ -158,7 +179,7 @@ bool commit_temporary(const std::string& temp_path, const std::string& final_pat
         discard_temporary(temp_path);
         return false;
     }
-    if (std::rename(temp_path.c_str(), final_path.c_str()) == 0) {
+    if (std::rename(temp_path.c_str(), output_target(final_path).c_str()) == 0) {
         unregister_temporary(temp_path);
         return true;
     }
@@ -208,6 +229,43 @@ bool OutputBatch::commit(std::string& error)
             return false;
         }
     outputs_.clear();
+    return true;
+}
+
+bool output_is_writable(const std::string& path, std::string& error)
+{
+    if (!directory_is_writable(output_target(path), error)) return false;
+    struct stat link {
+    }, info{};
+    if (::lstat(path.c_str(), &link) != 0) return true; // a new file
+    std::error_code ignored;
+    if (S_ISLNK(link.st_mode) && ::stat(path.c_str(), &info) != 0) {
+        error =
+            Strutil::fmt::format("it is a symlink to a missing '{}'",
+                                 std::filesystem::read_symlink(path, ignored).string());
+        return false;
+    }
+    ::stat(path.c_str(), &info);
+    if (S_ISDIR(info.st_mode)) {
+        error = "it is a folder";
+        return false;
+    }
+    if (!S_ISREG(info.st_mode)) {
+        error = Strutil::fmt::format(
+            "it is a {}, not a file: images are written to files only",
+            S_ISFIFO(info.st_mode)   ? "fifo"
+            : S_ISSOCK(info.st_mode) ? "socket"
+                                     : "device");
+        return false;
+    }
+    // By its mode too: root may write anything, and is asked not to here.
+    if (::access(path.c_str(), W_OK) != 0 || (info.st_mode & 0222) == 0) {
+        error = Strutil::fmt::format(
+            "it is read-only (mode {:o}), and is not replaced: chmod u+w it, or write "
+            "another name",
+            info.st_mode & 0777);
+        return false;
+    }
     return true;
 }
 

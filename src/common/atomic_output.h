@@ -64,4 +64,14 @@ void discard_temporary(const std::string& temp_path) noexcept;
 /// refuse an unwritable output before hours of work, not as a guarantee).
 bool directory_is_writable(const std::string& path, std::string& error);
 
+/// What a careful writer does with what is already at `path`: a symlink is
+/// written through (its target replaced, the link kept); a fifo, socket or
+/// device, a folder, a read-only file and a dangling symlink are refused
+/// (false, `error` set); a regular file is replaced, and other hard links
+/// to it keep the old image. Checks directory_is_writable too.
+bool output_is_writable(const std::string& path, std::string& error);
+
+/// The file a write to `path` replaces: the target of a symlink, else `path`.
+std::string output_target(const std::string& path);
+
 } // namespace gk

@@ -370,7 +370,7 @@ Options frame_options(const Options& o, int frame)
 void check_writable(const std::string& path)
 {
     std::string error;
-    if (!path.empty() && !directory_is_writable(path, error))
+    if (!path.empty() && !output_is_writable(path, error))
         fail("cannot write '" + path + "': " + error);
 }
 

@@ -17,6 +17,9 @@ cp "$bad/../cloud.vdb" "$gen/truncated.vdb"
 truncate -s $(( $(stat -c %s "$gen/truncated.vdb") / 2 )) "$gen/truncated.vdb"
 echo '{"medium": {"vdb": "truncated.vdb"}}' >"$gen/truncated_vdb.json"
 mkfifo "$gen/fifo.exr" "$gen/fifo.json"
+echo old >"$gen/readonly.exr"; chmod 444 "$gen/readonly.exr"
+ln -s "$gen/no_such_dir/missing.exr" "$gen/dangling.exr"
+mkdir "$gen/folder.vdb"; echo '{"medium": {"vdb": "folder.vdb"}}' >"$gen/folder_vdb.json"
 cloud=$(cd "$bad/.." && pwd)/cloud.vdb
 deep=$(printf '[%.0s' {1..60000})$(printf ']%.0s' {1..60000})
 echo "{\"camera\": {\"fov\": $deep}}" >"$gen/deep_nesting.json"

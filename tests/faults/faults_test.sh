@@ -44,6 +44,22 @@ grep -q "cannot write '.*flat.exr'" "$work/log" || { fail "gkrender full disk: n
 [ "$(cat "$work/preview.png")" = old ] || fail "gkrender full disk: the old preview was replaced"
 no_temporaries "gkrender full disk"
 
+# --- what is at the output's name -----------------------------------------
+# A symlink is written through: its target gets the image, the link stays.
+echo old >"$work/target.exr"; ln -s target.exr "$work/link.exr"
+"$gkdenoise" -q "$work/in.exr" -o "$work/link.exr" || fail "writing through a symlink"
+[ -L "$work/link.exr" ] || fail "the output symlink was replaced by a file"
+oiiotool --info "$work/target.exr" >/dev/null 2>&1 || fail "the symlink's target is not the image"
+# A hard link is replaced by a new file; the other name keeps the old one.
+echo old >"$work/linked.exr"; ln "$work/linked.exr" "$work/other_name.exr"
+"$gkdenoise" -q "$work/in.exr" -o "$work/linked.exr" || fail "writing over a hard link"
+[ "$(cat "$work/other_name.exr")" = old ] || fail "a hard link's other name was rewritten"
+# A name of 250 bytes is valid, though its temporary's would pass NAME_MAX.
+long=$(printf 'n%.0s' {1..246}).exr
+"$gkdenoise" -q "$work/in.exr" -o "$work/$long" && [ -e "$work/$long" ] \
+    || fail "a 250-byte output name"
+no_temporaries "outputs over links"
+
 # --- SIGTERM, SIGINT and SIGQUIT during a write remove the temporary -----
 for signal in TERM INT QUIT; do
     # A background job of a script starts with SIGINT and SIGQUIT ignored;
