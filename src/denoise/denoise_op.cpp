@@ -201,9 +201,9 @@ bool locate_layers(const ImageSpec& spec, const DenoiseParams& params,
                 "; frames= reprojects along the motion layers gkrender writes for the "
                 "frames of a shot: render them with gkrender --frames";
         problems.insert(problems.begin(),
-                        format("has no layer {} (layers: {}); pass {}{}{}",
-                               Strutil::join(absent, ", "), layers_present(spec),
-                               Strutil::join(modifiers, ", "),
+                        format("has no layer{} {} (layers: {}); pass {}{}{}",
+                               absent.size() > 1 ? "s" : "", Strutil::join(absent, ", "),
+                               layers_present(spec), Strutil::join(modifiers, ", "),
                                renderer_hint(spec, params, roles), hint));
     }
     // Alpha is passed through untouched; a renamed alpha must at least exist.
@@ -244,9 +244,12 @@ std::vector<std::string> missing_layers(const ImageSpec& spec,
         std::string error;
         const std::string file_layer = params.layers.file_layer(name);
         // A layer with the wrong channels is not missing: the run reports it.
+        // indirect_lab is made from indirect: one file layer, named once.
+        const std::string quoted = "'" + file_layer + "'";
         if (!find_layer(spec, file_layer, layer_suffixes(name), name, channels, error) &&
-            !has_layer(spec, file_layer))
-            missing.push_back("'" + file_layer + "'");
+            !has_layer(spec, file_layer) &&
+            std::find(missing.begin(), missing.end(), quoted) == missing.end())
+            missing.push_back(quoted);
     }
     return missing;
 }
@@ -258,11 +261,12 @@ std::string default_filter_unusable(const ImageSpec& spec, const DenoiseParams& 
 {
     const std::vector<std::string> missing = missing_layers(spec, params, preferred);
     if (!missing.empty())
-        return format("has no layer {} (gkrender's noise-free guides: gkrender "
+        return format("has no layer{} {} (gkrender's noise-free guides: gkrender "
                       "--guides-only renders them for another renderer's frame of the "
                       "same VDB and camera, and with them filter={} denoises this one "
                       "render; docs/interop.md)",
-                      Strutil::join(missing, ", "), kDefaultFilter);
+                      missing.size() > 1 ? "s" : "", Strutil::join(missing, ", "),
+                      kDefaultFilter);
     // One sample per pixel leaves one half empty and no variance to weigh by.
     const int spp = spec.get_int_attribute("gkrender:spp", 0);
     if (spp == 1) return "was rendered with 1 sample per pixel (gkrender:spp)";
@@ -719,10 +723,13 @@ bool average_over_window(const FilterSetup& filters, const ImageSpec& spec,
             }
             if (in->spec().width != spec.width || in->spec().height != spec.height ||
                 !in->roi().contains(roi)) {
-                error = format("{} cannot be in this frame's window: it is {}x{}, this "
-                               "frame {}x{}",
-                               label, in->spec().width, in->spec().height, spec.width,
-                               spec.height);
+                auto window = [](const ImageSpec& s) {
+                    return format("({}, {}) - ({}, {})", s.x, s.y, s.x + s.width - 1,
+                                  s.y + s.height - 1);
+                };
+                error = format("{} cannot be in this frame's window: its data window is "
+                               "{}, this frame's {}",
+                               label, window(in->spec()), window(spec));
                 return false;
             }
             LayerChannels channels;

@@ -846,11 +846,11 @@ Scene make_scene(const SceneDesc& desc)
         openvdb::FloatGrid::Ptr grid = m.grid_data;
         try {
             if (!grid) grid = read_density_grid(m.vdb_path, m.grid);
-            grid = placed_in_world(grid, m.transform);
             std::shared_ptr<DensityGrid> density;
-            try {
+            try { // OpenVDB's "nearly singular matrix" names no file
+                grid    = placed_in_world(grid, m.transform);
                 density = std::make_shared<DensityGrid>(*grid);
-            } catch (const std::runtime_error& e) {
+            } catch (const std::exception& e) {
                 throw SceneError(format(
                       "{}: {}", echoed(m.grid_data ? desc.name : m.vdb_path), e.what()));
             }

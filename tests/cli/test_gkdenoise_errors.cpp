@@ -288,9 +288,10 @@ TEST_CASE("without filter=, an input lacking the volume filter's layers gets gra
     test::RunResult r = test::gkdenoise(in + " --denoise -o " + out);
     INFO(r.output);
     REQUIRE(r.status == 0);
-    CHECK_THAT(r.output, Catch::Contains("has no layer 'guide_direct'") &&
-                             Catch::Contains("gkrender --guides-only renders them") &&
-                             Catch::Contains("denoising with filter=gradient"));
+    CHECK_THAT(r.output,
+               Catch::Contains("has no layers 'guide_direct', 'guide_indirect'") &&
+                   Catch::Contains("gkrender --guides-only renders them") &&
+                   Catch::Contains("denoising with filter=gradient"));
     ImageBuf result(out);
     REQUIRE(result.read());
     CHECK(result.spec().get_string_attribute("gkdenoise:filter") == "gradient");
