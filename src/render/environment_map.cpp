@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <unistd.h>
+
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
 
@@ -85,7 +87,20 @@ EnvironmentMap EnvironmentMap::read(const std::string& path)
         throw std::runtime_error(format("cannot read environment map '{}': {}",
                                         echoed(path), OIIO::geterror()));
     const OIIO::ImageSpec& spec = in->spec();
-    const int channels          = std::min(spec.nchannels, 3);
+    // At its peak, per texel: the decoded RGB, the texels and the sampling
+    // CDF (a double). A map that cannot fit is refused with the figure.
+    constexpr double kPeakBytesPerTexel =
+        3 * sizeof(float) + sizeof(RGB) + sizeof(double);
+    const double bytes = double(spec.width) * double(spec.height) * kPeakBytesPerTexel;
+    const double physical =
+        double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+    if (physical > 0 && bytes > physical)
+        throw std::runtime_error(
+            format("environment map '{}' is {}x{}: about {:.1f} GB to sample, and this "
+                   "machine has {:.1f} GB; resize it (a sky rarely needs more than "
+                   "8192x4096)",
+                   echoed(path), spec.width, spec.height, bytes / 1e9, physical / 1e9));
+    const int channels = std::min(spec.nchannels, 3);
     std::vector<float> pixels(size_t(spec.width) * size_t(spec.height) *
                               size_t(channels));
     if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))

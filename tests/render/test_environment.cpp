@@ -1,9 +1,16 @@
 // The lat-long environment map against quadrature and against the constant
 // environment: orientation, pdf normalisation, importance sampling, the MIS
 // pair of emitter and phase sampling, and a whole render.
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imageio.h>
 
 #include "render/distribution.h"
 #include "render/environment_map.h"
@@ -340,4 +347,34 @@ TEST_CASE("an environment map is read from an image file")
     REQUIRE_THROWS_WITH(EnvironmentMap::read("no_such_map.exr"),
                         Catch::Contains("no_such_map.exr"));
     std::remove("test_env_map.exr");
+}
+
+TEST_CASE("an environment map too large to sample is refused from its header")
+{
+    // A 16x16 file whose header claims 2^26 x 16 texels (34 GB to sample;
+    // OpenEXR takes no wider scanline, and a taller image's offset table
+    // would run past the file): refused from the header, before any pixel is
+    // decoded, where the machine has less memory.
+    const double physical = double(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
+    if (physical > 34e9) {
+        WARN("skipped: this machine has " << physical / 1e9 << " GB, enough for the map");
+        return;
+    }
+    const std::string path = "test_env_map_huge.exr";
+    OIIO::ImageSpec spec(16, 16, 3, OIIO::TypeDesc::HALF);
+    spec.attribute("compression", "none");
+    OIIO::ImageBuf small(spec);
+    REQUIRE(small.write(path));
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)),
+                      std::istreambuf_iterator<char>());
+    const std::string key("dataWindow\0box2i\0", 17);
+    const size_t at = bytes.find(key);
+    REQUIRE(at != std::string::npos);
+    const int32_t xmax = (1 << 26) - 1; // after the size, xmin and ymin
+    std::memcpy(&bytes[at + key.size() + 4 + 8], &xmax, sizeof xmax);
+    std::ofstream(path, std::ios::binary) << bytes;
+    REQUIRE_THROWS_WITH(EnvironmentMap::read(path), Catch::Contains(path) &&
+                                                        Catch::Contains("67108864x16") &&
+                                                        Catch::Contains("GB to sample"));
 }
