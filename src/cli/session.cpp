@@ -473,6 +473,11 @@ bool Session::check_files(const std::vector<std::string>& tokens)
             return fail(file.token, format("cannot read '{}': no such file", file.path));
         if (file.output && !output_is_writable(file.path, error))
             return fail(file.token, format("cannot write '{}': {}", file.path, error));
+        if (file.output && !ImageOutput::create(file.path))
+            return fail(file.token, format("cannot write '{}': no image format is known "
+                                           "for its extension (use .exr, .tif, .png or "
+                                           ".jpg)",
+                                           file.path));
     }
     return true;
 }

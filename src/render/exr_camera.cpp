@@ -5,6 +5,7 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include "common/input_file.h"
 #include "scene.h"
 
 namespace gk {
@@ -242,6 +243,8 @@ CameraDesc camera_from_exr_header(const ImageSpec& spec, const std::string& file
 
 CameraDesc read_exr_camera(const std::string& file)
 {
+    if (const std::string why = not_a_regular_file(file); !why.empty())
+        throw SceneError(format("--camera-from: cannot read '{}': it {}", file, why));
     auto in = OIIO::ImageInput::open(file);
     if (!in)
         throw SceneError(

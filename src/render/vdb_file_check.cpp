@@ -7,6 +7,8 @@
 
 #include <OpenImageIO/strutil.h>
 
+#include "common/echo.h"
+
 namespace gk {
 
 using OIIO::Strutil::fmt::format;
@@ -67,7 +69,7 @@ public:
     {
         throw std::runtime_error(format("OpenVDB file '{}' ({} bytes) is truncated or "
                                         "corrupt: its {} cannot be read",
-                                        path_, size_, what));
+                                        echoed(path_), size_, what));
     }
     [[noreturn]] void truncated(const std::string& grid, int64_t end) const
     {
@@ -75,7 +77,7 @@ public:
             format("OpenVDB file '{}' is truncated: grid '{}' ends at "
                    "byte {} but the file has {} bytes; write it "
                    "again",
-                   path_, grid, end, size_));
+                   echoed(path_), echoed(grid), end, size_));
     }
 
 private:
