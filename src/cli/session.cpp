@@ -1,5 +1,6 @@
 #include "cli/session.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include <unistd.h>
@@ -58,26 +59,20 @@ bool Session::read_header(const std::string& filename, int token, StackImage& im
         if (const std::string why = not_a_regular_file(filename); !why.empty())
             return fail(token, format("cannot read '{}': it {}", echoed(filename), why));
     auto buf = std::make_shared<ImageBuf>(filename);
-    // An image that cannot fit is refused with the figure, not std::bad_alloc.
-    if (buf->init_spec(filename, 0, 0)) {
-        const double bytes = double(buf->spec().image_bytes(true));
-        const double physical =
-            double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
-        if (physical > 0 && bytes > physical)
-            return fail(token,
-                        format("'{}' is {}x{} with {} channels, {:.1f} GB decoded; "
-                               "this machine has {:.1f} GB",
-                               filename, buf->spec().width, buf->spec().height,
-                               buf->spec().nchannels, bytes / 1e9, physical / 1e9));
-        // OpenEXR multi-part files (Nuke's, a stereo pair) hold layers in
-        // later parts that a reader of the first part would never see.
-        if (const int parts = buf->nsubimages(); parts > 1)
-            warn(format(
-                "'{}' has {} parts (subimages); gkdenoise reads the first, '{}', "
-                "only: merge the parts into one (for two: oiiotool -a IN --sisplit "
-                "--chappend -o OUT)",
-                filename, parts, buf->spec().get_string_attribute("name", "unnamed")));
-    }
+    // Only the pixels may wait (for --info, or --denoise): a file whose
+    // header does not read is refused here.
+    if (!buf->init_spec(filename, 0, 0))
+        return fail(token, format("cannot read '{}': {}", echoed(filename),
+                                  echoed(buf->geterror())));
+    const ImageSpec& spec = buf->spec();
+    // OpenEXR multi-part files (Nuke's, a stereo pair) hold layers in later
+    // parts that a reader of the first part would never see.
+    if (const int parts = buf->nsubimages(); parts > 1)
+        warn(format("'{}' has {} parts (subimages); gkdenoise reads the first, '{}', "
+                    "only: merge the parts into one (for two: oiiotool -a IN --sisplit "
+                    "--chappend -o OUT)",
+                    echoed(filename), parts,
+                    spec.get_string_attribute("name", "unnamed")));
     image        = StackImage{buf, {}, filename, token};
     image.unread = true;
     return true;
@@ -144,6 +139,17 @@ bool Session::read_pixels(StackImage& image, const std::vector<std::string>& spa
 {
     ImageBuf& buf               = *image.buf;
     const std::string& filename = image.label;
+    // An image that cannot fit is refused with the figure, not std::bad_alloc
+    // (its header alone, for --info, may be read whatever its size).
+    const double bytes = double(buf.spec().image_bytes(true));
+    const double physical =
+        double(::sysconf(_SC_PHYS_PAGES)) * double(::sysconf(_SC_PAGE_SIZE));
+    if (physical > 0 && bytes > physical)
+        return fail(image.token,
+                    format("'{}' is {}x{} with {} channels, {:.1f} GB decoded; this "
+                           "machine has {:.1f} GB",
+                           echoed(filename), buf.spec().width, buf.spec().height,
+                           buf.spec().nchannels, bytes / 1e9, physical / 1e9));
     // The file's formats: spec() may be the image cache's float copy's.
     const ImageSpec& header = buf.nativespec();
     const bool float_only   = header.format == TypeFloat && header.channelformats.empty();
@@ -486,9 +492,12 @@ bool Session::check_files(const std::vector<std::string>& tokens)
 // by every frame over the last.
 bool Session::check_outputs_differ(const std::vector<int>& frames)
 {
-    if (!sequence_ || frames.size() < 2) return true;
-    const std::vector<NamedFile> first  = named_files(frame_tokens(frames[0])),
-                                 second = named_files(frame_tokens(frames[1]));
+    // Two different frames (a range may name one twice: 1-3,2).
+    const auto other = std::find_if(frames.begin(), frames.end(),
+                                    [&](int f) { return f != frames.front(); });
+    if (!sequence_ || other == frames.end()) return true;
+    const std::vector<NamedFile> first  = named_files(frame_tokens(frames.front())),
+                                 second = named_files(frame_tokens(*other));
     for (size_t k = 0; k < first.size() && k < second.size(); ++k)
         if (first[k].output && first[k].path == second[k].path)
             return fail(first[k].token,
