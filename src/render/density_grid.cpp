@@ -42,7 +42,7 @@ openvdb::FloatGrid::ValueAllCIter tiles_of(const openvdb::FloatGrid& grid)
     return it;
 }
 
-/// The first (in z, y, x order) voxel or tile that is not finite, active or
+/// The first (by x, then y, then z) voxel or tile that is not finite, active or
 /// not (trilinear lookups read inactive voxels too), and the background:
 /// NaN compares false and would slip through min/max; Inf would make a
 /// majorant no free-flight step can cross.
@@ -77,6 +77,26 @@ void check_finite(const openvdb::FloatGrid& grid)
             echoed(grid.getName()), bad, first.asVec3i()));
 }
 
+/// Lookups place points in the index space by float, exact to 2^24, and the
+/// cell table's bounds are ints: a voxel far out (a root tile near 2^31 is
+/// legal) would overflow them, or pass the cell limit with a negative count.
+void check_index_range(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& active)
+{
+    constexpr int kFarthest = 1 << 24;
+    for (int a = 0; a < 3; ++a)
+        if (active.min()[a] < -kFarthest || active.max()[a] > kFarthest)
+            throw std::runtime_error(format(
+                "grid '{}' has active voxels or tiles out to index {} (its active box "
+                "is {} to {}); gkrender addresses voxels within +-{}: move the voxels "
+                "towards the origin (the grid's transform can keep them in place)",
+                echoed(grid.getName()),
+                active.min()[a] < -kFarthest ? active.min()[a] : active.max()[a],
+                active.min().asVec3i(), active.max().asVec3i(), kFarthest));
+}
+
+static_assert(openvdb::FloatTree::LeafNodeType::DIM == DensityGrid::kCellSize,
+              "majorant cells are OpenVDB and NanoVDB leaves");
+
 } // namespace
 
 DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
@@ -85,6 +105,7 @@ DensityGrid::DensityGrid(const openvdb::FloatGrid& grid)
     if (active.empty())
         throw std::runtime_error(
             format("grid '{}' has no active voxels", echoed(grid.getName())));
+    check_index_range(grid, active);
     check_finite(grid);
     const openvdb::math::MinMax<float> range = openvdb::tools::minMax(grid.tree());
     const float min_value = range.min(), max_value = range.max();

@@ -266,3 +266,17 @@ TEST_CASE("a grid whose active box needs too many majorant cells is refused at o
     accessor.setValueOn(openvdb::Coord(100000, 100000, 100000), 1.0f);
     CHECK_THROWS_WITH(DensityGrid(*far), Catch::Contains("majorant cells"));
 }
+
+TEST_CASE("a grid with voxels far from the origin is refused, not overflowed")
+{
+    // Float lookups are exact to 2^24, and a root tile may sit near 2^31,
+    // where the cell table's int bounds would overflow.
+    auto far      = openvdb::FloatGrid::create(0.0f);
+    auto accessor = far->getAccessor();
+    accessor.setValueOn(openvdb::Coord((1 << 25) + 3, 0, 0), 1.0f);
+    CHECK_THROWS_WITH(DensityGrid(*far), Catch::Contains("out to index 33554435") &&
+                                             Catch::Contains("towards the origin"));
+    auto tile = openvdb::FloatGrid::create(0.0f);
+    tile->tree().addTile(3, openvdb::Coord(2147483647 - 4095, 0, 0), 1.0f, true);
+    CHECK_THROWS_WITH(DensityGrid(*tile), Catch::Contains("towards the origin"));
+}
