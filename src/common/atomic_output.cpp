@@ -139,12 +139,16 @@ std::string temporary_sibling(const std::string& final_path)
     std::string dir          = Filesystem::parent_path(target);
     std::string stem = Filesystem::filename(Filesystem::replace_extension(target, ""));
     std::string ext  = Filesystem::extension(target);
-    std::string name = Strutil::fmt::format(".{}.tmp{}{}", stem, ::getpid(), ext);
-    // The stem is cut where the temporary's name would pass NAME_MAX, which
-    // a valid final name of 250 bytes did: the PID keeps it unique.
+    // The PID and a count make it unique among processes and among this
+    // process's outputs, whose stems may be cut alike: the stem is cut where
+    // the temporary's name would pass NAME_MAX, which a valid final name of
+    // 250 bytes did.
+    static std::atomic<unsigned> count{0};
+    const std::string tag = Strutil::fmt::format(".tmp{}-{}", ::getpid(), count++);
+    std::string name      = "." + stem + tag + ext;
     if (name.size() > NAME_MAX) {
         stem.resize(stem.size() - std::min(stem.size(), name.size() - NAME_MAX));
-        name = Strutil::fmt::format(".{}.tmp{}{}", stem, ::getpid(), ext);
+        name = "." + stem + tag + ext;
     }
     std::string path = dir.empty() ? name : dir + "/" + name;
     register_temporary(path);
@@ -239,6 +243,10 @@ bool output_is_writable(const std::string& path, std::string& error)
     }, info{};
     if (::lstat(path.c_str(), &link) != 0) return true; // a new file
     std::error_code ignored;
+    if (S_ISLNK(link.st_mode) && ::stat(path.c_str(), &info) != 0 && errno == ELOOP) {
+        error = "it is a loop of symlinks";
+        return false;
+    }
     if (S_ISLNK(link.st_mode) && ::stat(path.c_str(), &info) != 0) {
         error =
             Strutil::fmt::format("it is a symlink to a missing '{}'",

@@ -58,6 +58,15 @@ echo old >"$work/linked.exr"; ln "$work/linked.exr" "$work/other_name.exr"
 long=$(printf 'n%.0s' {1..246}).exr
 "$gkdenoise" -q "$work/in.exr" -o "$work/$long" && [ -e "$work/$long" ] \
     || fail "a 250-byte output name"
+# Two outputs of one run whose long names differ only where the temporaries'
+# names are cut: each gets its own temporary, and lands as itself.
+stem=$(printf 'm%.0s' {1..240})
+"$gkrender" --scene cloud --res 8x8 --spp 1 -q -o "$work/${stem}_flat.exr" \
+    --deep "$work/${stem}_deep.exr" || fail "two long output names"
+oiiotool --info "$work/${stem}_deep.exr" 2>/dev/null | grep -q deep \
+    || fail "two long output names: the deep file is not deep"
+oiiotool --info "$work/${stem}_flat.exr" 2>/dev/null | grep -q deep \
+    && fail "two long output names: the flat file is deep"
 no_temporaries "outputs over links"
 
 # --- SIGTERM, SIGINT and SIGQUIT during a write remove the temporary -----
@@ -129,6 +138,18 @@ else
 fi
 no_temporaries "SIGINT while loading"
 
+# --- SIGINT during --write-vdb of a shot: the file in progress is finished,
+# and the run stops there with 130
+env --default-signal=INT "$gkrender" --scene cloud-anim --frames 1-48 -q \
+    --write-vdb "$work/export.####.vdb" 2>"$work/log" &
+pid=$!
+catches_sigint $pid; sleep 0.5
+kill -INT $pid; wait $pid; status=$?
+exported=$(ls "$work" | grep -c '^export\.[0-9]*\.vdb$')
+[ $status -eq 130 ] || fail "SIGINT during --write-vdb: exit status $status, not 130"
+[ "$exported" -lt 48 ] || fail "SIGINT during --write-vdb: all 48 frames were exported"
+no_temporaries "SIGINT during --write-vdb"
+
 # --- a second SIGINT ends the render at once, writing nothing ------------
 env --default-signal=INT "$gkrender" --scene cloud --res 24x24 --spp 1048576 --no-guides -q \
     -o "$work/quit.exr" 2>"$work/log" &
@@ -144,7 +165,7 @@ no_temporaries "a second SIGINT"
 
 # --- kill -9 during a write: the old file stays whole ---------------------
 # Nothing can remove the temporary of a killed process; it keeps a hidden
-# name (.NAME.tmpPID.ext) and never replaces the output.
+# name (.NAME.tmpPID-N.ext) and never replaces the output.
 echo old >"$work/killed.exr"
 "$gkdenoise" -q "$work/big.exr" -o "$work/killed.exr" &
 pid=$!
