@@ -645,15 +645,26 @@ int render_all(const Options& o)
                     .count());
         return status;
     };
+    // A Ctrl-C during an export (--write-vdb) ends the run once the file in
+    // progress is written: there is no pass to finish.
+    auto exported_then_stopped = [&](const SceneDesc& at, const std::string& path) {
+        if (path.empty()) return false;
+        write_vdb(at, path);
+        if (!interrupt.requested()) return false;
+        std::fprintf(stderr, "gkrender: interrupted after writing %s\n", path.c_str());
+        return true;
+    };
     if (frames.empty()) {
-        if (!o.write_vdb.empty()) write_vdb(desc, o.write_vdb);
+        if (exported_then_stopped(desc, o.write_vdb)) return finished(kInterrupted);
         if (!o.output.empty() && !render_frame(o, desc, -1, interrupt))
             return finished(kInterrupted);
         return finished(0);
     }
     for (int frame : frames) {
         const Options f = frame_options(o, frame);
-        if (!f.write_vdb.empty()) write_vdb(scene_at_frame(desc, frame), f.write_vdb);
+        if (!f.write_vdb.empty() &&
+            exported_then_stopped(scene_at_frame(desc, frame), f.write_vdb))
+            return finished(kInterrupted);
         if (!f.output.empty() && !render_frame(f, desc, frame, interrupt)) {
             if (frame != frames.back())
                 std::fprintf(stderr, "gkrender: the frames after %d were not rendered\n",
