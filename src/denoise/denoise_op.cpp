@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -1050,11 +1051,39 @@ bool assemble(ImageBuf& out, const ImageBuf& in, const ROI& roi,
     return true;
 }
 
+/// Whether channel `c` is a depth: OpenEXR's Z or ZBack, of the default
+/// layer or of a layer of its own, not the Z of a vector layer (gradient.Z).
+/// +Inf is a valid depth there: the sky, in other renderers' files.
+bool is_depth_channel(const ImageSpec& spec, int c)
+{
+    const std::string name  = spec.channel_name(c);
+    const size_t dot        = name.rfind('.');
+    const std::string base  = dot == std::string::npos ? name : name.substr(dot + 1);
+    const std::string layer = dot == std::string::npos ? "" : name.substr(0, dot + 1);
+    return (base == "Z" || base == "ZBack") && spec.channelindex(layer + "X") < 0;
+}
+
+/// A depth channel's values that are no depth (NaN, -Inf) made +Inf, "no
+/// surface"; how many.
+long long repair_depth(ImageBuf& out, int c)
+{
+    long long repaired = 0;
+    for (ImageBuf::Iterator<float> it(out); !it.done(); ++it) {
+        const float z = it[c];
+        if (std::isnan(z) || z == -std::numeric_limits<float>::infinity()) {
+            it[c] = std::numeric_limits<float>::infinity();
+            ++repaired;
+        }
+    }
+    return repaired;
+}
+
 /// The layers the output copies from the input as they were (direct, the
 /// guides, the mask, depth, motion) with their non-finite values repaired
 /// as the filtered layers' were, each by the mean of its finite 3x3
-/// neighbours, and a warning naming the channels not reported when they
-/// were read: an output is finite.
+/// neighbours (a depth's NaN and -Inf by +Inf, which it keeps), and a
+/// warning naming the channels not reported when they were read: an output
+/// is finite where it can be.
 void repair_copied_channels(ImageBuf& out, const std::set<int>& reported,
                             const DenoiseParams& params, const std::string& label,
                             int nthreads)
@@ -1065,22 +1094,27 @@ void repair_copied_channels(ImageBuf& out, const std::set<int>& reported,
         return;
     const ImageBufAlgo::PixelStats stats =
         ImageBufAlgo::computePixelStats(out, {}, nthreads);
+    if (int(stats.nancount.size()) < out.nchannels()) return; // not an image of ours
     std::vector<std::string> channels;
-    long long count = 0, unreported = 0;
-    for (int c = 0; c < out.nchannels(); ++c)
-        if (const long long bad = stats.nancount[c] + stats.infcount[c]; bad > 0) {
-            count += bad;
-            if (reported.count(c)) continue;
-            channels.push_back(out.spec().channel_name(c));
-            unreported += bad;
+    long long unreported = 0;
+    for (int c = 0; c < out.nchannels(); ++c) {
+        long long bad = 0;
+        if (is_depth_channel(out.spec(), c)) {
+            if (stats.nancount[c] + stats.infcount[c] > 0) bad = repair_depth(out, c);
+        } else if ((bad = stats.nancount[c] + stats.infcount[c]) > 0) {
+            ROI channel     = out.roi();
+            channel.chbegin = c, channel.chend = c + 1;
+            ImageBufAlgo::fixNonFinite(out, out, ImageBufAlgo::NONFINITE_BOX3, nullptr,
+                                       channel, nthreads);
         }
-    if (count == 0) return;
-    ImageBufAlgo::fixNonFinite(out, out, ImageBufAlgo::NONFINITE_BOX3, nullptr, {},
-                               nthreads);
+        if (bad == 0 || reported.count(c)) continue;
+        channels.push_back(out.spec().channel_name(c));
+        unreported += bad;
+    }
     if (params.warn && unreported > 0)
         params.warn(format("{}: {} non-finite value(s) in channel(s) {}, copied from the "
                            "input, were each replaced by the mean of its finite 3x3 "
-                           "neighbours",
+                           "neighbours (in a depth, NaN by +Inf)",
                            label, unreported,
                            echoed(OIIO::Strutil::join(channels, ", "))));
 }

@@ -137,11 +137,12 @@ TEST_CASE("NaN in the layers --denoise copies is repaired with a warning naming 
                              Catch::Contains("2 non-finite value(s) in channel(s) "
                                              "depth.Z, variance.R, copied"));
     ImageBuf result(out);
+    // A depth's NaN becomes +Inf, "no surface"; every other value is finite.
     const ImageBufAlgo::PixelStats stats = ImageBufAlgo::computePixelStats(result);
     for (int c = 0; c < result.nchannels(); ++c) {
         INFO(result.spec().channel_name(c));
         CHECK(stats.nancount[c] == 0);
-        CHECK(stats.infcount[c] == 0);
+        CHECK(stats.infcount[c] == (result.spec().channel_name(c) == "depth.Z" ? 1 : 0));
     }
 }
 
