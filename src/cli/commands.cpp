@@ -267,8 +267,8 @@ long long nonfinite_count(const ImageBuf& image, int nthreads)
 {
     const ImageBufAlgo::PixelStats stats =
         ImageBufAlgo::computePixelStats(image, {}, nthreads);
-    long long count = 0;
-    for (int c = 0; c < image.nchannels(); ++c)
+    long long count = 0; // no counts where the statistics failed
+    for (size_t c = 0; c < stats.nancount.size() && c < stats.infcount.size(); ++c)
         count += stats.nancount[c] + stats.infcount[c];
     return count;
 }
@@ -281,8 +281,9 @@ const ImageBuf& finite_image(Session& s, const StackImage& in, const std::string
 {
     const long long bad = nonfinite_count(*in.buf, s.options.threads);
     if (bad == 0) return *in.buf;
-    ImageBufAlgo::fixNonFinite(storage, *in.buf, ImageBufAlgo::NONFINITE_BOX3, nullptr,
-                               {}, s.options.threads);
+    if (!ImageBufAlgo::fixNonFinite(storage, *in.buf, ImageBufAlgo::NONFINITE_BOX3,
+                                    nullptr, {}, s.options.threads))
+        return *in.buf; // the command then reports what it finds
     s.warn(format("{}: '{}' has {} NaN or Inf value(s); each was replaced by the mean of "
                   "its finite 3x3 neighbours",
                   command, in.label, bad));
@@ -356,8 +357,11 @@ bool action_halves(Session& s, const Invocation& inv)
     params.name_a = in[0].label;
     params.name_b = in[1].label;
     ImageBuf repaired_a, repaired_b;
-    const ImageBuf& a = finite_image(s, in[0], "--halves", repaired_a);
-    const ImageBuf& b = finite_image(s, in[1], "--halves", repaired_b);
+    // Deep renders are refused by merge_halves, with the hint to flatten.
+    const ImageBuf& a =
+        in[0].buf->deep() ? *in[0].buf : finite_image(s, in[0], "--halves", repaired_a);
+    const ImageBuf& b =
+        in[1].buf->deep() ? *in[1].buf : finite_image(s, in[1], "--halves", repaired_b);
     if (!merge_halves(*result, a, b, params, s.options.threads))
         return s.fail(inv.token, "--halves: " + result->geterror());
     s.push({result, inherit_formats(*result, in), inv.command.name, inv.token});
@@ -562,7 +566,8 @@ bool action_rmslab(Session& s, const Invocation& inv)
     if (!lab_error(*delta.buf, *inputs[0].buf, *inputs[1].buf, params, rms, {},
                    s.options.threads))
         return s.fail(inv.token, "--rmslab: " + delta.buf->geterror());
-    // A metric over NaN is NaN: refused, naming the image, not printed.
+    // A metric over NaN is NaN: where an input holds NaN or Inf, the error is
+    // refused naming it, not printed.
     if (!std::isfinite(rms))
         for (const StackImage& image : inputs)
             if (const long long bad = nonfinite_count(*image.buf, s.options.threads))

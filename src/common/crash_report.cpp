@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
@@ -81,6 +82,7 @@ void report_exit_in_attributed_code()
     write_text("; the output being made was not written. The fault is in that code: "
                "report it to its author, or run without it.\n");
     remove_temporaries_in_signal_handler();
+    std::fflush(nullptr); // what was printed before (--info, --rmslab) is kept
     ::_exit(1);
 }
 
@@ -103,7 +105,6 @@ void install_crash_handlers()
     static std::once_flag once;
     std::call_once(once, [] {
         ensure_alternate_stack();
-        std::atexit(report_exit_in_attributed_code);
         for (size_t i = 0; i < kNumSignals; ++i) {
             struct sigaction action {};
             action.sa_sigaction = report_crash;
@@ -133,6 +134,12 @@ void set_culprit(const std::string& culprit)
 CrashAttribution::CrashAttribution(const std::string& culprit)
 {
     install_crash_handlers();
+    // Registered at every attribution, so that it is the last registered and
+    // runs first: before the exit handlers and static destructors of what
+    // was set up since (OIIO's, TBB's, the plugin's), while workers of the
+    // plugin may still run. Each is a few bytes; a run attributes a few
+    // calls a frame.
+    std::atexit(report_exit_in_attributed_code);
     if (g_attributed.load(std::memory_order_seq_cst)) previous_ = g_culprit;
     set_culprit(culprit);
 }

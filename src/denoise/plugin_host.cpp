@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <charconv>
@@ -283,8 +284,10 @@ std::string check_layers(const std::vector<gkd_layer_desc>& layers, bool outputs
     return "";
 }
 
-/// The API version a descriptor was built for, or 0 where its layout is
-/// no version's. Version 1 descriptors began with `int api_version` where
+constexpr int kNoLayout = -1;
+
+/// The API version a descriptor was built for, or kNoLayout where its
+/// layout is no version's. Version 1 descriptors began with `int api_version` where
 /// version 2 has `size_t struct_size`, which is never below the size of the
 /// version 2 struct: a smaller first field is an old descriptor's version,
 /// and that can only be 1 (a struct_size of 2, or a version 1 layout that
@@ -295,14 +298,14 @@ int descriptor_version(const gkd_filter_plugin& d)
         return d.api_version;
     int old_version = 0;
     std::memcpy(&old_version, &d, sizeof(int));
-    return old_version == 1 ? 1 : 0;
+    return old_version == 1 ? 1 : kNoLayout;
 }
 
 /// Checks the descriptor's own fields, before its tables are copied.
 std::string check_header(const gkd_filter_plugin& d, const std::string& file_name)
 {
     const int version = descriptor_version(d);
-    if (version == 0)
+    if (version == kNoLayout)
         return "has a descriptor of no known layout (its struct_size, " +
                std::to_string(d.struct_size) + ", is below the " +
                std::to_string(sizeof(gkd_filter_plugin)) + " bytes of a version " +
@@ -624,25 +627,32 @@ bool same_folder(const std::string& a, const std::string& b)
 }
 
 /// Why `path` may have been put there by someone else ("" if not): it, or a
-/// folder above it, is writable by others than its owner. Checked on the
-/// real path, so that a symlink cannot lead out of the checked folders; a
-/// sticky folder (/tmp) lets others create entries but not replace ours.
+/// folder above it, is owned by another user than us or root, or writable by
+/// others than its owner (OpenSSH's rule for its keys). Checked on the real
+/// path, so that a symlink cannot lead out of the checked folders. A sticky
+/// folder (/tmp) may be writable by all: others can create entries in it
+/// but not replace ours, and what they create is theirs, which fails.
 std::string writable_by_others(const std::string& path)
 {
     std::error_code error;
     std::filesystem::path real = std::filesystem::canonical(path, error);
     if (error) return "";
+    const std::string leads_to =
+        real != std::filesystem::path(path)
+            ? OIIO::Strutil::fmt::format(" (where '{}' leads)", path)
+            : "";
     for (std::filesystem::path at = real;; at = at.parent_path()) {
         struct stat st {};
         if (::stat(at.c_str(), &st) != 0) return "";
+        const std::string shown = "'" + at.string() + "'" + (at == real ? leads_to : "");
+        if (st.st_uid != ::geteuid() && st.st_uid != 0)
+            return OIIO::Strutil::fmt::format("{} is owned by another user (uid {})",
+                                              shown, st.st_uid);
         const bool open_to_others = st.st_mode & (S_IWGRP | S_IWOTH);
         const bool sticky_folder  = S_ISDIR(st.st_mode) && (st.st_mode & S_ISVTX);
         if (open_to_others && !sticky_folder)
             return OIIO::Strutil::fmt::format(
-                "'{}'{} is writable by others than its owner (mode {:o})", at.string(),
-                at == real && real != std::filesystem::path(path)
-                    ? OIIO::Strutil::fmt::format(" (where '{}' leads)", path)
-                    : "",
+                "{} is writable by others than its owner (mode {:o})", shown,
                 st.st_mode & 0777);
         if (at == at.parent_path()) return "";
     }

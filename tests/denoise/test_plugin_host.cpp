@@ -256,6 +256,24 @@ TEST_CASE("a plugin reached through a symlink or a folder writable by others is 
     CHECK(registry_with_env_path(safe).find("tiny", error) != nullptr);
 }
 
+TEST_CASE("a plugin folder owned by another user is refused, also in a sticky folder")
+{
+    if (::geteuid() != 0) {
+        WARN("skipped: only root can give a folder to another user");
+        return;
+    }
+    // As anyone may make /tmp/plugins: theirs, mode 755, in a sticky folder.
+    const std::string dir = folder_with_plugin("gk_theirs", "tiny.so");
+    REQUIRE(::chown(dir.c_str(), 65534, 65534) == 0);
+    const PluginRegistry registry = registry_with_env_path(dir);
+    std::string error;
+    CHECK(registry.find("tiny", error) == nullptr);
+    REQUIRE_FALSE(registry.warnings().empty());
+    CHECK_THAT(registry.warnings()[0], Contains("owned by another user (uid 65534)"));
+    REQUIRE(::chown(dir.c_str(), 0, 0) == 0);
+    CHECK(registry_with_env_path(dir).find("tiny", error) != nullptr);
+}
+
 TEST_CASE("a plugin whose radius range no int holds is refused, naming the range")
 {
     const PluginRegistry registry =
