@@ -239,21 +239,18 @@ bool OutputBatch::commit(std::string& error)
 bool output_is_writable(const std::string& path, std::string& error)
 {
     if (!directory_is_writable(output_target(path), error)) return false;
-    struct stat link {
-    }, info{};
+    struct stat link {};
     if (::lstat(path.c_str(), &link) != 0) return true; // a new file
-    std::error_code ignored;
-    if (S_ISLNK(link.st_mode) && ::stat(path.c_str(), &info) != 0 && errno == ELOOP) {
-        error = "it is a loop of symlinks";
+    struct stat info {};
+    if (::stat(path.c_str(), &info) != 0) { // a symlink that leads nowhere
+        std::error_code ignored;
+        error = errno == ELOOP
+                    ? std::string("it is a loop of symlinks")
+                    : Strutil::fmt::format(
+                          "it is a symlink to a missing '{}'",
+                          std::filesystem::read_symlink(path, ignored).string());
         return false;
     }
-    if (S_ISLNK(link.st_mode) && ::stat(path.c_str(), &info) != 0) {
-        error =
-            Strutil::fmt::format("it is a symlink to a missing '{}'",
-                                 std::filesystem::read_symlink(path, ignored).string());
-        return false;
-    }
-    ::stat(path.c_str(), &info);
     if (S_ISDIR(info.st_mode)) {
         error = "it is a folder";
         return false;

@@ -632,7 +632,7 @@ bool same_folder(const std::string& a, const std::string& b)
 /// path, so that a symlink cannot lead out of the checked folders. A sticky
 /// folder (/tmp) may be writable by all: others can create entries in it
 /// but not replace ours, and what they create is theirs, which fails.
-std::string writable_by_others(const std::string& path)
+std::string why_untrusted(const std::string& path)
 {
     std::error_code error;
     std::filesystem::path real = std::filesystem::canonical(path, error);
@@ -661,21 +661,22 @@ std::string writable_by_others(const std::string& path)
 /// Why `dir` must not be searched ("" if it may be).
 std::string unsafe_folder(const std::string& dir)
 {
-    const std::string why = writable_by_others(dir);
+    const std::string why = why_untrusted(dir);
     if (why.empty()) return "";
     return OIIO::Strutil::fmt::format(
-        "plugin folder '{}' is not searched: {}, and anyone who can write there could "
-        "run code in gkdenoise; chmod go-w it",
+        "plugin folder '{}' is not searched: {}, and whoever can write there could "
+        "run code in gkdenoise; chmod go-w it, or chown it to yourself",
         dir, why);
 }
 
 /// Why module file `path` must not be loaded ("" if it may be).
 std::string unsafe_module(const std::string& path)
 {
-    const std::string why = writable_by_others(path);
+    const std::string why = why_untrusted(path);
     if (why.empty()) return "";
-    return OIIO::Strutil::fmt::format("plugin '{}' is not loaded: {}; chmod go-w it",
-                                      path, why);
+    return OIIO::Strutil::fmt::format(
+        "plugin '{}' is not loaded: {}; chmod go-w it, or chown it to yourself", path,
+        why);
 }
 
 } // namespace
