@@ -8,7 +8,7 @@ std::string echoed(std::string_view text, size_t most)
 {
     if (text.size() <= most) return std::string(text);
     size_t cut = most;
-    // Back off over UTF-8 continuation bytes (10xxxxxx).
+    // Back off over UTF-8 continuation bytes (top bits 10).
     while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80)
         --cut;
     return OIIO::Strutil::fmt::format("{}... ({} bytes in all)", text.substr(0, cut),
