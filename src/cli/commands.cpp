@@ -12,6 +12,7 @@
 #include "common/memory_reuse.h"
 #include "common/parallel_chunks.h"
 #include "common/spelling.h"
+#include "common/user_attribute.h"
 #include "denoise/deep_redistribute.h"
 #include "denoise/denoise_op.h"
 #include "denoise/half_buffers.h"
@@ -223,6 +224,21 @@ bool action_channels(Session& s, const Invocation& inv)
             if (auto it = inputs[0].formats.find(src.spec().channelnames[order[c]]);
                 it != inputs[0].formats.end())
                 image.formats[names[c]] = it->second;
+    s.push(std::move(image));
+    return true;
+}
+
+bool action_attrib(Session& s, const Invocation& inv)
+{
+    std::string error;
+    if (!check_user_attribute(inv.args[0], inv.args[1], error))
+        return s.fail(inv.token + 1, error);
+    std::vector<StackImage> inputs;
+    if (!s.pop(1, inv.token, inv.command.name, inputs)) return false;
+    StackImage image = std::move(inputs[0]);
+    // A frame kept for the temporal window shares its buffer: write a copy.
+    if (image.buf.use_count() > 1) image.buf = std::make_shared<ImageBuf>(*image.buf);
+    image.buf->specmod().attribute(inv.args[0], inv.args[1]);
     s.push(std::move(image));
     return true;
 }
@@ -728,6 +744,15 @@ const std::vector<CommandSpec>& command_table()
          {},
          false,
          action_channels,
+         "Stack and I/O"},
+        {"--attrib",
+         "NAME VALUE",
+         2,
+         "Set a string attribute in the top image's header (as oiiotool's --attrib; a "
+         "farm's record of what made the file)",
+         {},
+         false,
+         action_attrib,
          "Stack and I/O"},
         {"--chappend",
          "",

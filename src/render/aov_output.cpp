@@ -26,6 +26,8 @@ void add_metadata(ImageSpec& spec, const OutputMetadata& meta)
     spec.attribute("gkrender:background", meta.transparent ? "transparent" : "visible");
     if (meta.frame >= 0) spec.attribute("gkrender:frame", meta.frame);
     if (meta.camera) add_exr_camera(spec, *meta.camera);
+    for (const auto& [name, value] : meta.attributes)
+        spec.attribute(name, value);
 }
 
 bool write_image_file(const std::string& path, const ImageSpec& spec, const float* pixels,

@@ -3,6 +3,7 @@
 // names and meanings are documented in docs/aovs.md.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 
@@ -20,6 +21,8 @@ struct OutputMetadata {
     int frame             = -1; // of a shot; -1 for a still
     int spp_requested     = 0;  // more than spp where the render was stopped early
     std::optional<ExrCameraMatrices> camera; // worldToCamera and worldToNDC
+    /// String attributes of the user's (gkrender --attrib), as named.
+    std::map<std::string, std::string> attributes;
 };
 
 struct FlatOutputOptions {

@@ -82,6 +82,8 @@ Imf::Header deep_header(const Film& film, const OutputMetadata& meta,
     header.insert("gkrender:seed", Imf::StringAttribute(std::to_string(meta.seed)));
     header.insert("gkrender:render_time",
                   Imf::FloatAttribute(float(meta.render_seconds)));
+    for (const auto& [name, value] : meta.attributes)
+        header.insert(name, Imf::StringAttribute(value));
     if (meta.camera) {
         Imf::addWorldToCamera(header, meta.camera->world_to_camera);
         Imf::addWorldToNDC(header, meta.camera->world_to_ndc);

@@ -37,86 +37,58 @@ DepthRange depth_range(const Box3& box, const Vec3& eye)
     return r;
 }
 
-/// Sums of one quantity over the samples of a pixel, whole and in the two
-/// halves (even- and odd-numbered samples) that give the half buffers.
-/// Doubles keep the variance accurate at thousands of samples.
-struct ChannelSums {
-    double sum[3] = {}, sum2[3] = {}, half_sum[2][3] = {};
-
-    void add(const RGB& v, int sample)
-    {
+/// Adds one camera sample to the sums of its half.
+void add_sample(const CameraSampleResult& s, HalfSums& sums)
+{
+    const RGB light[HalfSums::kLights] = {s.direct + s.indirect, s.direct, s.indirect};
+    for (int l = 0; l < HalfSums::kLights; ++l)
         for (int c = 0; c < 3; ++c) {
-            sum[c] += v[c];
-            sum2[c] += double(v[c]) * v[c];
-            half_sum[sample & 1][c] += v[c];
+            sums.sum[l][c] += light[l][c];
+            sums.sum2[l][c] += double(light[l][c]) * light[l][c];
         }
+    ++sums.samples;
+    sums.collided += s.collided;
+    if (s.hit_surface) {
+        ++sums.surface_hits;
+        for (int c = 0; c < 3; ++c)
+            sums.gradient_sum[c] += s.surface_gradient[c];
+        sums.depth_sum += s.surface_distance;
     }
-};
+}
 
-/// Sums over the samples of one pixel.
-struct PixelAccumulator {
-    struct Bin {
-        int count = 0;
-        RGB beauty{0}, direct{0}, indirect{0};
-    };
+/// Bins one sample's light by the depth of its first scattering (bin >= 0),
+/// or as background.
+void add_deep_sample(const CameraSampleResult& s, int bin, PixelSums& pixel)
+{
+    if (pixel.bins.empty()) return;
+    DeepBin& b = bin >= 0 ? pixel.bins[size_t(bin)] : pixel.background;
+    ++b.count;
+    b.beauty += s.direct + s.indirect;
+    b.direct += s.direct;
+    if (bin >= 0) b.indirect += s.indirect;
+}
 
-    explicit PixelAccumulator(int deep_bins) : bins(size_t(deep_bins)) {}
-
-    void add(const CameraSampleResult& s, int sample, int bin)
-    {
-        RGB beauty_value = s.direct + s.indirect;
-        beauty.add(beauty_value, sample);
-        direct.add(s.direct, sample);
-        indirect.add(s.indirect, sample);
-        collided += s.collided;
-        if (s.hit_surface) {
-            ++surface_hits;
-            gradient_sum += s.surface_gradient;
-            depth_sum += s.surface_distance;
-        }
-        if (bin >= 0) {
-            Bin& b = bins[size_t(bin)];
-            ++b.count;
-            b.beauty += beauty_value;
-            b.direct += s.direct;
-            b.indirect += s.indirect;
-        } else if (!bins.empty()) {
-            background.beauty += beauty_value;
-            background.direct += s.direct;
-            ++background.count;
-        }
-    }
-
-    /// The motion AOVs of one sample seen at raster (x, y).
-    void add_motion(const Scene& scene, const Ray& ray, const CameraSampleResult& s,
-                    float x, float y)
-    {
-        const Vec3 p = ray.at(s.surface_distance);
-        if (s.hit_surface) position_sum += p;
-        for (size_t n = 0; n < scene.neighbours.size(); ++n) {
-            const NeighbourFrame& then = scene.neighbours[n];
-            float tx, ty;
-            // A point of the medium moves with it; the sky stays at infinity.
-            const bool seen =
-                s.hit_surface ? then.camera.project(then.medium_motion.point(p), tx, ty)
+/// The motion AOVs of one sample seen at raster (x, y).
+void add_motion(const Scene& scene, const Ray& ray, const CameraSampleResult& s, float x,
+                float y, HalfSums& sums)
+{
+    const Vec3 p = ray.at(s.surface_distance);
+    if (s.hit_surface)
+        for (int c = 0; c < 3; ++c)
+            sums.position_sum[c] += p[c];
+    for (size_t n = 0; n < scene.neighbours.size(); ++n) {
+        const NeighbourFrame& then = scene.neighbours[n];
+        float tx, ty;
+        // A point of the medium moves with it; the sky stays at infinity.
+        const bool seen = s.hit_surface
+                              ? then.camera.project(then.medium_motion.point(p), tx, ty)
                               : then.camera.project_direction(ray.direction, tx, ty);
-            if (!seen) continue;
-            motion_sum[n][0] += tx - x;
-            motion_sum[n][1] += ty - y;
-            ++motion_count[n];
-        }
+        if (!seen) continue;
+        sums.motion_sum[n][0] += tx - x;
+        sums.motion_sum[n][1] += ty - y;
+        ++sums.motion_count[n];
     }
-
-    ChannelSums beauty, direct, indirect;
-    Vec3 position_sum{0};
-    double motion_sum[2][2] = {};
-    int motion_count[2]     = {};
-    int collided = 0, surface_hits = 0;
-    Vec3 gradient_sum{0};
-    double depth_sum = 0;
-    std::vector<Bin> bins;
-    Bin background;
-};
+}
 
 /// Variance of the mean of n samples from their sum and sum of squares.
 float variance_of_mean(double sum, double sum2, int n)
@@ -129,7 +101,7 @@ float variance_of_mean(double sum, double sum2, int n)
 /// Deep samples whose front-to-back "over" composite equals the flat pixel:
 /// bin k's opacity is the fraction of the samples reaching it that scatter in
 /// it, and its colour is their light divided by the fraction reaching it.
-std::vector<DeepSample> make_deep_samples(const PixelAccumulator& acc, int spp,
+std::vector<DeepSample> make_deep_samples(const PixelSums& acc, int spp,
                                           const DepthRange& range,
                                           bool visible_background)
 {
@@ -159,19 +131,19 @@ std::vector<DeepSample> make_deep_samples(const PixelAccumulator& acc, int spp,
     return out;
 }
 
-/// The pixel mean, its variance and the two half-buffer means of one layer.
-void store_layer(const ChannelSums& sums, int spp, Aov mean, Aov variance, Aov half_a,
-                 Aov half_b, size_t pixel, Film& film)
+/// The pixel mean, its variance and the two half-buffer means of one light.
+void store_light(const PixelSums& sums, const HalfSums& total, HalfSums::Light light,
+                 Aov mean, Aov variance, Aov half_a, Aov half_b, size_t pixel, Film& film)
 {
-    // Even samples: ceil(spp / 2), odd ones: floor(spp / 2).
-    const int half_count[2] = {(spp + 1) / 2, spp / 2};
+    const int n = total.samples;
     RGB m, v, h[2];
     for (int c = 0; c < 3; ++c) {
-        m[c] = float(sums.sum[c] / spp);
-        v[c] = variance_of_mean(sums.sum[c], sums.sum2[c], spp);
-        for (int k = 0; k < 2; ++k)
-            h[k][c] =
-                half_count[k] > 0 ? float(sums.half_sum[k][c] / half_count[k]) : m[c];
+        m[c] = float(total.sum[light][c] / n);
+        v[c] = variance_of_mean(total.sum[light][c], total.sum2[light][c], n);
+        for (int k = 0; k < 2; ++k) {
+            const HalfSums& half = sums.half[k];
+            h[k][c] = half.samples > 0 ? float(half.sum[light][c] / half.samples) : m[c];
+        }
     }
     film.set_rgb(mean, pixel, m);
     film.set_rgb(variance, pixel, v);
@@ -179,29 +151,34 @@ void store_layer(const ChannelSums& sums, int spp, Aov mean, Aov variance, Aov h
     film.set_rgb(half_b, pixel, h[1]);
 }
 
-void store_pixel(const PixelAccumulator& acc, int spp, bool transparent, size_t pixel,
-                 Film& film)
+void store_pixel(const PixelSums& sums, bool transparent, size_t pixel, Film& film)
 {
-    store_layer(acc.beauty, spp, Aov::beauty, Aov::variance, Aov::beauty_a, Aov::beauty_b,
-                pixel, film);
-    store_layer(acc.direct, spp, Aov::direct, Aov::direct_variance, Aov::direct_a,
-                Aov::direct_b, pixel, film);
-    store_layer(acc.indirect, spp, Aov::indirect, Aov::indirect_variance, Aov::indirect_a,
-                Aov::indirect_b, pixel, film);
-    const float inv                = 1.0f / float(spp);
-    film.at(Aov::beauty, pixel)[3] = transparent ? float(acc.collided) * inv : 1.0f;
-    film.at(Aov::mask, pixel)[0]   = float(acc.surface_hits) * inv;
-    if (acc.surface_hits > 0) {
-        float len = acc.gradient_sum.length();
-        film.set_rgb(Aov::gradient, pixel, len > 0 ? acc.gradient_sum / len : Vec3(0));
-        film.at(Aov::depth, pixel)[0] = float(acc.depth_sum / acc.surface_hits);
-        film.set_rgb(Aov::position, pixel, acc.position_sum / float(acc.surface_hits));
+    // Always even half + odd half, however the samples were traced.
+    const HalfSums total = sums.half[0] + sums.half[1];
+    store_light(sums, total, HalfSums::kBeauty, Aov::beauty, Aov::variance, Aov::beauty_a,
+                Aov::beauty_b, pixel, film);
+    store_light(sums, total, HalfSums::kDirect, Aov::direct, Aov::direct_variance,
+                Aov::direct_a, Aov::direct_b, pixel, film);
+    store_light(sums, total, HalfSums::kIndirect, Aov::indirect, Aov::indirect_variance,
+                Aov::indirect_a, Aov::indirect_b, pixel, film);
+    const float inv                = 1.0f / float(total.samples);
+    film.at(Aov::beauty, pixel)[3] = transparent ? float(total.collided) * inv : 1.0f;
+    film.at(Aov::mask, pixel)[0]   = float(total.surface_hits) * inv;
+    if (total.surface_hits > 0) {
+        const Vec3 gradient(total.gradient_sum[0], total.gradient_sum[1],
+                            total.gradient_sum[2]);
+        const Vec3 position(total.position_sum[0], total.position_sum[1],
+                            total.position_sum[2]);
+        const float len = gradient.length();
+        film.set_rgb(Aov::gradient, pixel, len > 0 ? gradient / len : Vec3(0));
+        film.at(Aov::depth, pixel)[0] = float(total.depth_sum / total.surface_hits);
+        film.set_rgb(Aov::position, pixel, position / float(total.surface_hits));
     }
     for (int n = 0; n < 2; ++n)
-        if (acc.motion_count[n] > 0)
+        if (total.motion_count[n] > 0)
             for (int c = 0; c < 2; ++c)
                 film.at(n == 0 ? Aov::motion_prev : Aov::motion_next, pixel)[c] =
-                    float(acc.motion_sum[n][c] / acc.motion_count[n]);
+                    float(total.motion_sum[n][c] / total.motion_count[n]);
 }
 
 /// Adds samples [first, end) of every pixel of `tile` to its accumulator.
@@ -212,8 +189,7 @@ template <typename MediumT>
 void trace_tile(const Scene& scene, const MediumT& medium,
                 const tbb::blocked_range2d<int>& tile, int first, int end,
                 const RenderOptions& options, const DepthRange& range,
-                const PixelFilter& filter, const Film& film,
-                std::vector<PixelAccumulator>& accumulators)
+                const PixelFilter& filter, SampleSums& sums)
 {
     PathSettings settings;
     settings.max_depth          = scene.render.max_depth;
@@ -223,9 +199,10 @@ void trace_tile(const Scene& scene, const MediumT& medium,
     const int bins = options.deep ? options.deep_bins : 0;
     for (int y = tile.rows().begin(); y < tile.rows().end(); ++y)
         for (int x = tile.cols().begin(); x < tile.cols().end(); ++x) {
-            const size_t pixel    = film.index(x, y);
-            PixelAccumulator& acc = accumulators[pixel];
+            const size_t pixel = size_t(y) * sums.width + x;
+            PixelSums& acc     = sums.pixels[pixel];
             for (int s = first; s < end; ++s) {
+                if (sums.halves != SampleSums::kBoth && (s & 1) != sums.halves) continue;
                 Rng rng = Rng::for_sample(scene.render.seed, pixel, uint64_t(s));
                 // y's jitter first: the order GCC gave the arguments of the
                 // call this replaced, so that earlier renders stay reproducible.
@@ -237,13 +214,15 @@ void trace_tile(const Scene& scene, const MediumT& medium,
                     integrator.probe_surface(ray, sampler, r);
                 else
                     r = integrator.trace(ray, sampler, rng);
-                if (!scene.neighbours.empty()) acc.add_motion(scene, ray, r, sx, sy);
+                HalfSums& half = acc.half[s & 1];
+                if (!scene.neighbours.empty()) add_motion(scene, ray, r, sx, sy, half);
                 int bin = -1;
                 if (bins > 0 && r.collided) {
                     float u = (r.first_collision - range.near) / (range.far - range.near);
                     bin     = std::clamp(int(u * bins), 0, bins - 1);
                 }
-                acc.add(r, s, bin);
+                add_sample(r, half);
+                add_deep_sample(r, bin, acc);
             }
         }
 }
@@ -261,19 +240,17 @@ int next_pass_samples(int last, double last_seconds, int remaining)
     return std::clamp(int(std::min(wanted, 2.0 * last)), 1, remaining);
 }
 
-/// Traces the film's samples in passes over the whole image, so that a stop
+/// Traces the samples in passes over the whole image, so that a stop
 /// request (RenderOptions::stop) ends the render between two passes with
-/// every pixel at the same count; stores that count in the film.
+/// every pixel at the same count.
 template <typename MediumT>
 void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions& options,
-                  Film& film)
+                  SampleSums& sums)
 {
-    const int w = film.width, h = film.height, spp = scene.render.spp;
+    const int w = sums.width, h = sums.height, spp = scene.render.spp;
     const DepthRange range =
         depth_range(medium.bounds(), scene.camera.generate_ray(0, 0).origin);
     const PixelFilter filter(scene.render.pixel_filter);
-    std::vector<PixelAccumulator> accumulators(
-        film.pixels(), PixelAccumulator(options.deep ? options.deep_bins : 0));
     ProgressBar progress("gkrender", (long long)w * h * spp, options.progress);
     // Tiles of 16x16 go to TBB's work-stealing scheduler: the cost of a tile
     // varies by orders of magnitude between empty sky and thick cloud, which
@@ -290,7 +267,7 @@ void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions
             tbb::parallel_for(tbb::blocked_range2d<int>(0, h, 16, 0, w, 16),
                               [&](const tbb::blocked_range2d<int>& tile) {
                                   trace_tile(scene, medium, tile, done, done + count,
-                                             options, range, filter, film, accumulators);
+                                             options, range, filter, sums);
                                   progress.advance((long long)tile.rows().size() *
                                                    tile.cols().size() * count);
                               });
@@ -305,42 +282,73 @@ void trace_passes(const Scene& scene, const MediumT& medium, const RenderOptions
         progress.stop();
     else
         progress.finish();
-    film.samples_per_pixel = done;
-    arena.execute([&] {
-        tbb::parallel_for(size_t(0), film.pixels(), [&](size_t pixel) {
-            store_pixel(accumulators[pixel], done, scene.render.transparent, pixel, film);
-            if (options.deep)
-                film.deep[pixel] = make_deep_samples(accumulators[pixel], done, range,
-                                                     !scene.render.transparent);
-        });
-    });
+    sums.samples_per_pixel = done;
+}
+
+/// The noise-free guide layers, at as many scattering orders as the
+/// indirect light can hold.
+void add_guides(const Scene& scene, const RenderOptions& options, Film& film)
+{
+    GuideSettings guides;
+    guides.threads = options.threads;
+    // The indirect light holds max_depth - 1 orders at most.
+    const int orders = std::max(0, scene.render.max_depth - 1);
+    if (orders <= guides.scattering_orders) {
+        guides.scattering_orders = orders;
+        guides.tail              = false;
+    }
+    render_guides(scene, guides, film);
 }
 
 } // namespace
 
 size_t sample_sums_bytes_per_pixel(int deep_bins)
 {
-    return sizeof(PixelAccumulator) +
-           size_t(std::max(0, deep_bins)) * sizeof(PixelAccumulator::Bin);
+    return sizeof(PixelSums) + size_t(std::max(0, deep_bins)) * sizeof(DeepBin);
+}
+
+SampleSums trace_samples(const Scene& scene, const RenderOptions& options,
+                         SampleSums::Halves halves)
+{
+    SampleSums sums;
+    sums.width  = scene.camera.width();
+    sums.height = scene.camera.height();
+    sums.halves = halves;
+    sums.pixels.assign(size_t(sums.width) * sums.height,
+                       PixelSums(options.deep ? options.deep_bins : 0));
+    std::visit([&](const auto& medium) { trace_passes(scene, medium, options, sums); },
+               scene.medium);
+    return sums;
+}
+
+Film develop(const Scene& scene, SampleSums&& sums, const RenderOptions& options)
+{
+    Film film(sums.width, sums.height, options.deep);
+    film.samples_per_pixel = sums.samples_per_pixel;
+    const DepthRange range = std::visit(
+        [&](const auto& medium) {
+            return depth_range(medium.bounds(), scene.camera.generate_ray(0, 0).origin);
+        },
+        scene.medium);
+    tbb::task_arena arena(options.threads > 0 ? options.threads
+                                              : tbb::task_arena::automatic);
+    arena.execute([&] {
+        tbb::parallel_for(size_t(0), film.pixels(), [&](size_t pixel) {
+            store_pixel(sums.pixels[pixel], scene.render.transparent, pixel, film);
+            if (options.deep)
+                film.deep[pixel] =
+                    make_deep_samples(sums.pixels[pixel], sums.samples_per_pixel, range,
+                                      !scene.render.transparent);
+        });
+    });
+    sums = SampleSums(); // the guides' fields take their place
+    if (options.guides) add_guides(scene, options, film);
+    return film;
 }
 
 Film render(const Scene& scene, const RenderOptions& options)
 {
-    Film film(scene.camera.width(), scene.camera.height(), options.deep);
-    std::visit([&](const auto& medium) { trace_passes(scene, medium, options, film); },
-               scene.medium);
-    if (options.guides) {
-        GuideSettings guides;
-        guides.threads = options.threads;
-        // The indirect light holds max_depth - 1 orders at most.
-        const int orders = std::max(0, scene.render.max_depth - 1);
-        if (orders <= guides.scattering_orders) {
-            guides.scattering_orders = orders;
-            guides.tail              = false;
-        }
-        render_guides(scene, guides, film);
-    }
-    return film;
+    return develop(scene, trace_samples(scene, options), options);
 }
 
 } // namespace gk

@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "film.h"
+#include "sample_sums.h"
 #include "scene.h"
 
 namespace gk {
@@ -29,9 +30,18 @@ struct RenderOptions {
 /// samples, kept between passes so that the render can stop after any pass.
 size_t sample_sums_bytes_per_pixel(int deep_bins);
 
-/// Renders `scene`, its samples in passes over the whole image. The result depends only
-/// on the scene and its seed, not on the number of threads: every (pixel, sample) has its
-/// own random stream and each pixel accumulates its samples in order.
+/// Traces `scene`'s samples (all, or the even- or odd-numbered ones) in
+/// passes over the whole image. The sums depend only on the scene and its
+/// seed, not on the number of threads: every (pixel, sample) has its own
+/// random stream and each pixel adds each half's samples in order.
+SampleSums trace_samples(const Scene& scene, const RenderOptions& options,
+                         SampleSums::Halves halves = SampleSums::kBoth);
+
+/// The film of traced (or joined) sums: the layers, the deep samples and,
+/// with RenderOptions::guides, the guides. Frees the sums before the guides.
+Film develop(const Scene& scene, SampleSums&& sums, const RenderOptions& options);
+
+/// trace_samples() then develop(): one render of all the samples.
 Film render(const Scene& scene, const RenderOptions& options);
 
 } // namespace gk

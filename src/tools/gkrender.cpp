@@ -26,10 +26,12 @@
 #include "common/parallel_chunks.h"
 #include "common/peak_memory.h"
 #include "common/spelling.h"
+#include "common/user_attribute.h"
 #include "gk/version.h"
 #include "render/aov_output.h"
 #include "render/exr_camera.h"
 #include "render/guides.h"
+#include "render/half_render.h"
 #include "render/memory_estimate.h"
 #include "render/procedural_scenes.h"
 #include "render/renderer.h"
@@ -77,8 +79,11 @@ struct Options {
     bool transparent = false, quiet = false, half = false, guides = true,
          guides_only = false, runstats = false;
     std::string layer_prefix;
-    std::string frames;      // --frames; "" = the scene's own range, or a still
-    std::string camera_from; // --camera-from; may have a frame wildcard
+    std::string frames;              // --frames; "" = the scene's own range, or a still
+    std::string camera_from;         // --camera-from; may have a frame wildcard
+    std::string sample_half;         // --sample-half a|b: trace one half, write its sums
+    std::string join_even, join_odd; // --join-halves A B
+    std::map<std::string, std::string> attributes; // --attrib NAME VALUE
 };
 
 /// The flat file's layers, from the one AOV list, each summary wrapped to
@@ -181,6 +186,32 @@ std::vector<std::pair<const char*, std::vector<Flag>>> flag_table(Options& o)
            "outputs then need a frame wildcard (shot.####.exr). Default: the scene's "
            "own range. A frame alone is bit-identical to it in the sequence",
            text(o.frames)}}},
+        {"Farm (docs/farm.md)",
+         {{"--sample-half a|b",
+           "trace only the even- (a) or odd-numbered (b) samples and write their sums to "
+           "-o FILE.gkhalf: one frame's two halves on two machines. No guides, deep file "
+           "or preview; a half stopped by Ctrl-C writes nothing",
+           [&o](const std::vector<std::string>& v) {
+               if (v[0] != "a" && v[0] != "b")
+                   fail("--sample-half takes a (the even-numbered samples) or b (the "
+                        "odd), "
+                        "not '" +
+                        v[0] + "'");
+               o.sample_half = v[0];
+           }},
+          {"--join-halves A B",
+           "develop the two half renders of one frame (A from --sample-half a, B from b, "
+           "same scene and options) into the EXR one render of all their samples "
+           "writes, bit for bit, guides included. With --frames, A and B have the frame "
+           "wildcard",
+           [&o](const std::vector<std::string>& v) {
+               o.join_even = v[0];
+               o.join_odd  = v[1];
+           }},
+          {"--attrib NAME VALUE",
+           "a string attribute in every output's header (a farm's record of what made "
+           "the file); may be repeated",
+           [&o](const std::vector<std::string>& v) { o.attributes[v[0]] = v[1]; }}}},
         {"Output",
          {{"-o FILE", "flat multi-layer EXR (written to a temporary, renamed)",
            text(o.output)},
@@ -262,6 +293,27 @@ void print_help(Options& o)
     fail(error + " (see --help)");
 }
 
+/// --sample-half and --join-halves: what each leaves out; --attrib names.
+void check_farm_options(const Options& o)
+{
+    const bool half = !o.sample_half.empty(), join = !o.join_even.empty();
+    if (half && join)
+        fail("--sample-half renders a half and --join-halves joins two: give one");
+    if (half && (!o.deep_output.empty() || !o.preview.empty() || o.guides_only ||
+                 o.half || !o.write_vdb.empty()))
+        fail("--sample-half writes only the half's sample sums: --deep, --preview, "
+             "--guides-only, --half and --write-vdb belong to the --join-halves run");
+    if (join && (!o.deep_output.empty() || o.guides_only))
+        fail("--join-halves has no deep samples to write (half renders keep none) and "
+             "joins traced light: drop --deep and --guides-only");
+    if (half && !Strutil::iends_with(o.output, ".gkhalf"))
+        fail("--sample-half writes sample sums, not an image: name -o like "
+             "frame_a.gkhalf, not '" +
+             o.output + "'");
+    for (const auto& [name, value] : o.attributes)
+        if (std::string error; !check_user_attribute(name, value, error)) fail(error);
+}
+
 void check_options(const Options& o)
 {
     if (o.output.empty() && o.write_vdb.empty())
@@ -274,6 +326,7 @@ void check_options(const Options& o)
     if (!o.camera_from.empty() && o.width > 0)
         fail("--res and --camera-from both set the image size: drop --res, the camera's "
              "file gives its display window");
+    check_farm_options(o);
     if (o.layer_prefix.find('.') != std::string::npos)
         fail("--layer-prefix '" + o.layer_prefix +
              "' must be one layer name, without '.': for example ViewLayer");
@@ -362,7 +415,8 @@ void write_vdb(const SceneDesc& desc, const std::string& path)
 Options frame_options(const Options& o, int frame)
 {
     Options f = o;
-    for (std::string* path : {&f.output, &f.deep_output, &f.preview, &f.write_vdb})
+    for (std::string* path :
+         {&f.output, &f.deep_output, &f.preview, &f.write_vdb, &f.join_even, &f.join_odd})
         *path = substitute_frame(*path, frame);
     return f;
 }
@@ -394,7 +448,7 @@ void check_outputs(const Options& o)
                                           outputs[j].first, flag, *path));
     }
     for (const std::string* exr : {&o.output, &o.deep_output})
-        if (!exr->empty() && !Strutil::iends_with(*exr, ".exr"))
+        if (!exr->empty() && o.sample_half.empty() && !Strutil::iends_with(*exr, ".exr"))
             fail("'" + *exr + "' must end in .exr: gkrender writes OpenEXR layers");
     if (!o.preview.empty() && !OIIO::ImageOutput::create(o.preview))
         fail("--preview '" + o.preview +
@@ -493,8 +547,8 @@ std::vector<int> frames_to_render(const Options& o, const SceneDesc& desc)
     std::string error;
     if (!parse_frames(range, frames, error)) fail("--frames: " + error);
     if (frames.size() > 1)
-        for (const std::string* path :
-             {&o.output, &o.deep_output, &o.preview, &o.write_vdb})
+        for (const std::string* path : {&o.output, &o.deep_output, &o.preview,
+                                        &o.write_vdb, &o.join_even, &o.join_odd})
             if (!path->empty() && !frame_pattern(*path, pattern, inline_range))
                 fail(Strutil::fmt::format(
                     "--frames {} renders {} frames, but '{}' has no frame wildcard, so "
@@ -557,14 +611,8 @@ void check_sequence_files(const SceneDesc& desc, const std::vector<int>& frames)
     }
 }
 
-/// Renders and writes one still or one frame of a shot (frame < 0: a still).
-/// A first Ctrl-C meanwhile ends the render after the pass in progress and
-/// lets the outputs be written, with their true spp; a second ends the
-/// program. False where that happened: no further frame should be rendered.
-bool render_frame(const Options& o, const SceneDesc& desc, int frame,
-                  const InterruptRequest& interrupt)
+RenderOptions render_options(const Options& o, const InterruptRequest& interrupt)
 {
-    const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
     RenderOptions ro;
     ro.threads         = o.threads;
     ro.progress        = !o.quiet;
@@ -573,8 +621,92 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame,
     ro.guides          = o.guides;
     ro.noise_free_only = o.guides_only;
     ro.stop            = &interrupt.flag();
-    auto start         = std::chrono::steady_clock::now();
-    Film film          = render(scene, ro);
+    return ro;
+}
+
+/// --sample-half: traces one half of the frame's samples and writes their
+/// sums. A half stopped early is of no use to a join, so it writes nothing.
+bool render_half(const Options& o, const SceneDesc& desc, const Scene& scene, int frame,
+                 const InterruptRequest& interrupt)
+{
+    const auto half = o.sample_half == "a" ? SampleSums::kEven : SampleSums::kOdd;
+    if (scene.render.spp < 2)
+        fail(Strutil::fmt::format("--sample-half needs at least 2 spp (the odd half of a "
+                                  "{} spp render has no samples)",
+                                  scene.render.spp));
+    const SampleSums sums = trace_samples(scene, render_options(o, interrupt), half);
+    if (interrupt.requested()) {
+        std::fprintf(stderr,
+                     "gkrender: interrupted after %d of %d samples per pixel; a half "
+                     "render must be whole to be joined, so %s was not written\n",
+                     sums.samples_per_pixel, scene.render.spp, o.output.c_str());
+        return false;
+    }
+    HalfRenderHeader header;
+    header.render_key = render_key(desc, scene, frame);
+    header.width      = sums.width;
+    header.height     = sums.height;
+    header.spp        = scene.render.spp;
+    header.half       = half;
+    header.attributes = o.attributes;
+    OutputBatch batch;
+    std::string error;
+    auto whole = [](const std::string& written, std::string& problem) {
+        HalfRenderHeader back;
+        return read_half_header(written, back, problem);
+    };
+    if (!write_half_sums(sums, header, batch.add(o.output, whole), error) ||
+        !batch.commit(error))
+        fail("cannot write '" + o.output + "': " + error);
+    if (!o.quiet)
+        std::fprintf(stderr, "gkrender: half %s of %s, %d of %d spp -> %s\n",
+                     o.sample_half.c_str(), scene.name.c_str(),
+                     sums.samples_per_pixel / 2 +
+                         (half == SampleSums::kEven ? sums.samples_per_pixel % 2 : 0),
+                     scene.render.spp, o.output.c_str());
+    return true;
+}
+
+/// The film of one frame: traced here, or joined from its two half renders.
+Film trace_or_join(const Options& o, const SceneDesc& desc, const Scene& scene, int frame,
+                   const RenderOptions& ro)
+{
+    if (o.join_even.empty()) return render(scene, ro);
+    SampleSums sums;
+    std::string error;
+    if (!read_half_renders(o.join_even, o.join_odd, render_key(desc, scene, frame), sums,
+                           error))
+        fail(error);
+    return develop(scene, std::move(sums), ro);
+}
+
+/// Before frame one: --join-halves' files of every frame are there.
+void check_half_inputs(const Options& o, const std::vector<int>& frames)
+{
+    if (o.join_even.empty()) return;
+    for (int frame : frames.empty() ? std::vector<int>{-1} : frames) {
+        const Options f = frame < 0 ? o : frame_options(o, frame);
+        for (const std::string* path : {&f.join_even, &f.join_odd})
+            if (!OIIO::Filesystem::exists(*path))
+                fail(Strutil::fmt::format(
+                    "--join-halves: '{}'{} does not exist (render "
+                    "it with --sample-half {})",
+                    *path, frame < 0 ? "" : Strutil::fmt::format(" (frame {})", frame),
+                    path == &f.join_even ? "a" : "b"));
+    }
+}
+
+/// Renders and writes one still or one frame of a shot (frame < 0: a still).
+/// A first Ctrl-C meanwhile ends the render after the pass in progress and
+/// lets the outputs be written, with their true spp; a second ends the
+/// program. False where that happened: no further frame should be rendered.
+bool render_frame(const Options& o, const SceneDesc& desc, int frame,
+                  const InterruptRequest& interrupt)
+{
+    const Scene scene = frame < 0 ? make_scene(desc) : make_frame_scene(desc, frame);
+    if (!o.sample_half.empty()) return render_half(o, desc, scene, frame, interrupt);
+    auto start = std::chrono::steady_clock::now();
+    Film film  = trace_or_join(o, desc, scene, frame, render_options(o, interrupt));
     double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -586,7 +718,8 @@ bool render_frame(const Options& o, const SceneDesc& desc, int frame,
                         scene.render.transparent,
                         frame,
                         scene.render.spp,
-                        exr_camera_matrices(scene.camera)};
+                        exr_camera_matrices(scene.camera),
+                        o.attributes};
     std::string error;
     if (!write_outputs(o, film, meta, error))
         fail(error.empty() ? "writing the outputs failed" : error);
@@ -637,6 +770,7 @@ int render_all(const Options& o)
     check_outputs(frames, o);
     check_memory(desc, o);
     check_sequence_files(desc, frames);
+    check_half_inputs(o, frames);
     auto finished = [&](int status) {
         if (o.runstats)
             print_runstats(

@@ -9,6 +9,11 @@ work=$(mktemp -d); gen=$(mktemp -d); trap 'rm -rf "$work" "$gen"' EXIT
 # The binary cases, made here rather than committed.
 "$gkrender" --res 12x12 --spp 2 -q -o "$gen/small.exr" || { echo "FAIL: render"; exit 1; }
 head -c 2000 "$gen/small.exr" >"$gen/truncated.exr"
+for half in a b; do
+    "$gkrender" --res 12x12 --spp 2 -q --sample-half $half -o "$gen/small.$half.gkhalf" ||
+        { echo "FAIL: half render $half"; exit 1; }
+done
+head -c 3000 "$gen/small.a.gkhalf" >"$gen/truncated.a.gkhalf"
 cp "$gen/small.exr" "$gen/shot.0001.exr"; cp "$gen/small.exr" "$gen/shot.0002.exr"
 : >"$gen/empty.exr"
 echo "not an image" >"$gen/text.exr"
