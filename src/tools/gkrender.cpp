@@ -576,7 +576,14 @@ void take_cameras_from_exr(SceneDesc& desc, const Options& o,
     if (frames.empty())
         fail("--camera-from '" + o.camera_from +
              "' has a frame wildcard, but the scene is a still: pass --frames");
+    // The motion layers of frame f look at the cameras of f - 1 and f + 1:
+    // key them too where their files exist, so that a frame rendered alone
+    // (a farm task) gets the motion it gets inside the whole range.
     std::vector<int> keyed = frames;
+    for (int frame : frames)
+        for (int neighbour : {frame - 1, frame + 1})
+            if (OIIO::Filesystem::exists(substitute_frame(o.camera_from, neighbour)))
+                keyed.push_back(neighbour);
     std::sort(keyed.begin(), keyed.end());
     keyed.erase(std::unique(keyed.begin(), keyed.end()), keyed.end());
     CameraKeys& keys = desc.camera_keys;
