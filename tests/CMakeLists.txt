@@ -12,6 +12,7 @@ if(GK_BUILD_DENOISER)
     add_subdirectory(faults)
     add_subdirectory(bad)
     add_subdirectory(fuzz)
+    add_subdirectory(farm)
 endif()
 
 # --- Blender extension (scripts/blender/gkdenoise_blender, docs/blender.md) ---

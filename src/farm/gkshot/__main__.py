@@ -1,0 +1,5 @@
+import sys
+
+from gkshot.cli import main
+
+sys.exit(main())

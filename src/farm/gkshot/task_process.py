@@ -1,0 +1,59 @@
+"""What a worker does with a task: run its program as a process with the
+worker's thread count. Self-contained (the standard library only), because
+gkshot sends this module to Dask workers by value: they need Python and
+Dask, not gkshot."""
+
+import ctypes
+import os
+import signal
+import subprocess
+import time
+
+_PR_SET_PDEATHSIG = 1
+
+
+class TaskFailed(Exception):
+    """A task's program exited non-zero; the message carries its stderr."""
+
+
+def _die_with_parent() -> None:
+    """Runs in the child before exec: the kernel sends it SIGTERM when the
+    worker dies (a killed worker must not leave a render that finishes and
+    writes later, beside the retry). gkrender and gkdenoise remove their
+    temporaries on SIGTERM."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+def worker_threads() -> int:
+    """The threads of the worker's slot, or 1 outside a worker."""
+    try:
+        from distributed import get_worker
+
+        worker = get_worker()
+    except (ImportError, ValueError):
+        return 1
+    state = getattr(worker, "state", None)
+    return int(getattr(state, "nthreads", None) or getattr(worker, "nthreads", 1) or 1)
+
+
+def run_task(key: str, argv_without_threads: list, *dependencies) -> dict:
+    """Runs one task; `dependencies` are the results of the tasks it waits
+    for (Dask passes them; only their completion matters). Returns the
+    task's timing and output sizes for the shot's report."""
+    threads = worker_threads()
+    argv = [argv_without_threads[0], "--threads", str(threads)] + list(
+        argv_without_threads[1:])
+    start = time.monotonic()
+    process = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, preexec_fn=_die_with_parent)
+    seconds = time.monotonic() - start
+    if process.returncode != 0:
+        tail = "\n".join(process.stderr.strip().splitlines()[-15:])
+        raise TaskFailed(f"{key}: exit status {process.returncode} from\n  "
+                         f"{' '.join(argv)}\n{tail}")
+    return {"key": key, "seconds": seconds, "threads": threads, "pid": os.getpid(),
+            "host": os.uname().nodename}
