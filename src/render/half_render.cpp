@@ -65,6 +65,18 @@ std::string render_key(const SceneDesc& desc, const Scene& scene, int frame)
         ray_text(scene.camera.generate_ray(float(w), float(h))));
 }
 
+HalfRenderHeader half_render_header(const SceneDesc& desc, const Scene& scene, int frame,
+                                    const SampleSums& sums)
+{
+    HalfRenderHeader header;
+    header.render_key = render_key(desc, scene, frame);
+    header.width      = sums.width;
+    header.height     = sums.height;
+    header.spp        = scene.render.spp;
+    header.half       = sums.halves;
+    return header;
+}
+
 bool read_half_renders(const std::string& even_path, const std::string& odd_path,
                        const std::string& key, SampleSums& sums, std::string& error)
 {

@@ -15,6 +15,10 @@ namespace gk {
 /// frame, and the camera's corner rays (so --camera-from counts too).
 std::string render_key(const SceneDesc& desc, const Scene& scene, int frame);
 
+/// The header of the half `sums` traced of `scene` (frame < 0: a still).
+HalfRenderHeader half_render_header(const SceneDesc& desc, const Scene& scene, int frame,
+                                    const SampleSums& sums);
+
 /// Reads the halves `even_path` (a) and `odd_path` (b) of the frame whose
 /// key is `key` into `sums`; false with `error` naming the file and what
 /// does not match.

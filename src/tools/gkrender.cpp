@@ -649,13 +649,8 @@ bool render_half(const Options& o, const SceneDesc& desc, const Scene& scene, in
                      sums.samples_per_pixel, scene.render.spp, o.output.c_str());
         return false;
     }
-    HalfRenderHeader header;
-    header.render_key = render_key(desc, scene, frame);
-    header.width      = sums.width;
-    header.height     = sums.height;
-    header.spp        = scene.render.spp;
-    header.half       = half;
-    header.attributes = o.attributes;
+    HalfRenderHeader header = half_render_header(desc, scene, frame, sums);
+    header.attributes       = o.attributes;
     OutputBatch batch;
     std::string error;
     auto whole = [](const std::string& written, std::string& problem) {

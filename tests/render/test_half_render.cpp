@@ -44,14 +44,9 @@ void write_half(const SceneDesc& desc, const Scene& scene, int frame,
                 SampleSums::Halves half, const std::string& path)
 {
     const SampleSums sums = trace_samples(scene, quiet_options(), half);
-    HalfRenderHeader header;
-    header.render_key = render_key(desc, scene, frame);
-    header.width      = sums.width;
-    header.height     = sums.height;
-    header.spp        = scene.render.spp;
-    header.half       = half;
     std::string error;
-    REQUIRE(write_half_sums(sums, header, path, error));
+    REQUIRE(
+        write_half_sums(sums, half_render_header(desc, scene, frame, sums), path, error));
 }
 
 struct Halves {

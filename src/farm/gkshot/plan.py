@@ -6,6 +6,7 @@ Every refusal names the plan file and the key, and says what would do.
 import difflib
 import json
 import os
+import re
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -254,7 +255,11 @@ def load_plan(path: str) -> ShotPlan:
     if plan.spp is not None and plan.spp < 1:
         raise reader.fail("spp", "must be at least 1")
     plan.res = reader.typed(table, "res", str)
+    if plan.res is not None and not re.fullmatch(r"[1-9]\d*x[1-9]\d*", plan.res):
+        raise reader.fail("res", f"'{plan.res}' is not WIDTHxHEIGHT, such as 1920x1080")
     plan.seed = reader.typed(table, "seed", int)
+    if plan.seed is not None and plan.seed < 0:
+        raise reader.fail("seed", "must be 0 or more")
     plan.chunk = reader.typed(table, "chunk", int, default=1)
     if plan.chunk < 1:
         raise reader.fail("chunk", "frames per task must be at least 1")
