@@ -49,7 +49,13 @@ set(GK_DATA_SUBDIR share/gkdenoise)
 set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # --- Dependencies: Debian 12 packages ---------------------------------------
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+# OpenVDB ships a FindOpenVDB.cmake, not a package config: find its folder
+# (Debian: /usr/lib/<multiarch>/cmake/OpenVDB).
+find_path(GK_OPENVDB_CMAKE_DIR FindOpenVDB.cmake
+          PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB
+                /usr/local/lib/cmake/OpenVDB /usr/lib/cmake/OpenVDB
+          PATH_SUFFIXES lib/cmake/OpenVDB)
+list(APPEND CMAKE_MODULE_PATH ${GK_OPENVDB_CMAKE_DIR})
 find_package(OpenImageIO 2.4 CONFIG REQUIRED)
 find_package(OpenEXR 3.1 CONFIG REQUIRED)
 find_package(Imath CONFIG REQUIRED)
@@ -77,3 +83,4 @@ if(GK_BUILD_BENCH)
 endif()
 
 install(DIRECTORY config/ocio/ DESTINATION ${GK_DATA_SUBDIR}/ocio)
+include(cmake/PluginSdk.cmake)

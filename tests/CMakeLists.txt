@@ -13,6 +13,7 @@ if(GK_BUILD_DENOISER)
     add_subdirectory(bad)
     add_subdirectory(fuzz)
     add_subdirectory(farm)
+    add_subdirectory(sdk)
 endif()
 
 # --- Blender extension (scripts/blender/gkdenoise_blender, docs/blender.md) ---
@@ -26,3 +27,15 @@ if(GK_BUILD_DENOISER)
     set_tests_properties(blender_addon PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 # --- end of the Blender extension block ---
+
+# Every Catch2 case is reached by some ctest entry (a case with no tag that an
+# add_test selects would compile and never run).
+set(_catch2_executables $<TARGET_FILE:test_render>)
+if(GK_BUILD_DENOISER)
+    list(APPEND _catch2_executables $<TARGET_FILE:test_denoise_filters>
+                                    $<TARGET_FILE:gk_cli_tests>)
+endif()
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME every_catch2_case_runs
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/every_catch2_case_runs.py
+                 ${CMAKE_CTEST_COMMAND} ${PROJECT_BINARY_DIR} ${_catch2_executables})

@@ -126,7 +126,7 @@ typedef struct gkd_filter_job {
      * plugin may compute only those (reading any pixel it needs); the rest
      * of each output may stay as the host passed it. Appended within
      * version 2: a job whose struct_size ends before region_y_end comes
-     * from an older host and covers the whole image (plugin_job.h's
+     * from an older host and covers the whole image (pixel_region.h's
      * job_region() reads it so). */
     int region_x_begin, region_y_begin, region_x_end, region_y_end;
     /* Within that box, the pixels whose result the host uses, if not all: a

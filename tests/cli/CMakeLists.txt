@@ -22,7 +22,7 @@ target_compile_definitions(gk_cli_tests PRIVATE
     GK_OIIOTOOL_BIN="${OIIOTOOL_EXECUTABLE}"
     GK_SHIPPED_OCIO="${PROJECT_SOURCE_DIR}/config/ocio/config.ocio")
 
-foreach(tag color command_line pipeline errors binary production)
+foreach(tag color command_line pipeline errors binary production temporal)
     add_test(NAME cli.${tag} COMMAND gk_cli_tests "[${tag}]")
 endforeach()
 if(OIIOTOOL_EXECUTABLE)

@@ -64,7 +64,7 @@ const std::vector<LightLayers> kIndirect = half_buffer_lights({"indirect"});
 
 } // namespace
 
-TEST_CASE("an empty window changes nothing")
+TEST_CASE("an empty window changes nothing", "[temporal]")
 {
     FrameLayers now          = noisy_frame(flat, 0.01f, 1);
     const FrameLayers before = now;
@@ -72,7 +72,8 @@ TEST_CASE("an empty window changes nothing")
     CHECK(now == before);
 }
 
-TEST_CASE("identical frames with independent noise: the variance falls as 1/(2K+1)")
+TEST_CASE("identical frames with independent noise: the variance falls as 1/(2K+1)",
+          "[temporal]")
 {
     const float variance = 0.01f;
     FrameLayers now      = noisy_frame(flat, variance, 1);
@@ -91,7 +92,7 @@ TEST_CASE("identical frames with independent noise: the variance falls as 1/(2K+
     CHECK(now.at("indirect_variance")[7] == Approx(variance / 5).epsilon(0.05));
 }
 
-TEST_CASE("a disocclusion is rejected, not smeared")
+TEST_CASE("a disocclusion is rejected, not smeared", "[temporal]")
 {
     // In the neighbours, a second cloud covers a square: its guides differ,
     // and so does its light.
@@ -123,7 +124,8 @@ TEST_CASE("a disocclusion is rejected, not smeared")
     CHECK(sum / kN < 1.0 + 0.05);
 }
 
-TEST_CASE("light that changed where the guides did not is rejected by the colour test")
+TEST_CASE("light that changed where the guides did not is rejected by the colour test",
+          "[temporal]")
 {
     const float variance = 0.001f;
     FrameLayers now      = noisy_frame(flat, variance, 1);
@@ -142,7 +144,7 @@ TEST_CASE("light that changed where the guides did not is rejected by the colour
     CHECK(changed_left > 0);
 }
 
-TEST_CASE("the neighbours are reprojected along the motion AOVs")
+TEST_CASE("the neighbours are reprojected along the motion AOVs", "[temporal]")
 {
     // A ramp that moves 3 pixels right a frame: a point now at x was at x - 3
     // in the previous frame and will be at x + 3 in the next.
@@ -171,7 +173,7 @@ TEST_CASE("the neighbours are reprojected along the motion AOVs")
         }
 }
 
-TEST_CASE("the window averages the same on one thread as on several")
+TEST_CASE("the window averages the same on one thread as on several", "[temporal]")
 {
     // Half the pixels change between the frames, so both the kept and the
     // rejected paths run; every pixel writes only its own sums.

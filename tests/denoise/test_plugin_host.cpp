@@ -69,10 +69,11 @@ std::string best_build_suffix()
 
 } // namespace
 
-TEST_CASE("the registry finds the four filters in the build's plugin folder")
+TEST_CASE("the registry finds volume and the paper's four filters in the build's folder")
 {
     const std::vector<std::string> names = built_plugins().names();
-    for (const char* name : {"bilateral", "extbilateral", "trilateral", "gradient"}) {
+    for (const char* name :
+         {"volume", "bilateral", "extbilateral", "trilateral", "gradient"}) {
         INFO(name);
         CHECK(std::count(names.begin(), names.end(), name) == 1);
         CHECK(load(name).params()[0].name == std::string("radius"));

@@ -12,18 +12,20 @@ set_tests_properties(paper.render PROPERTIES FIXTURES_SETUP paper_images TIMEOUT
 add_test(NAME paper.filters_lower_rms COMMAND bash ${_paper_sh} lower ${_paper_work})
 set_tests_properties(paper.filters_lower_rms PROPERTIES FIXTURES_REQUIRED paper_images)
 
+# On our Cloud at this size the paper's claim does not hold (gradient 2.050
+# vs bilateral 2.027 RMS, deterministic seeds; docs/results.md, "The
+# ctest-sized check"). Its check expects that failure and nothing else: it
+# fails on missing rows, and on the day the claim starts to hold, when
+# `known_failure` should be dropped here.
+set(_paper_expect_cloud known_failure)
+set(_paper_expect_smoke holds)
 foreach(scene cloud smoke)
-    # Our volume denoiser (issue 11) against the paper's four filters.
+    # Our volume denoiser against the paper's four filters.
     add_test(NAME paper.volume_beats_every_filter.${scene}
              COMMAND bash ${_paper_sh} best ${_paper_work} ${scene})
     set_tests_properties(paper.volume_beats_every_filter.${scene} PROPERTIES FIXTURES_REQUIRED paper_images)
     add_test(NAME paper.gradient_beats_bilateral.${scene}
-             COMMAND bash ${_paper_sh} beats ${_paper_work} ${scene})
+             COMMAND bash ${_paper_sh} beats ${_paper_work} ${scene} ${_paper_expect_${scene}})
     set_tests_properties(paper.gradient_beats_bilateral.${scene} PROPERTIES FIXTURES_REQUIRED paper_images)
 endforeach()
-# KNOWN FAILURE, not a pass: on our Cloud at this size the paper's claim does
-# not hold (gradient 2.050 vs bilateral 2.027 RMS, deterministic seeds; see
-# docs/results.md, "The ctest-sized check"). The assertion itself is unchanged;
-# WILL_FAIL records the finding so CI stays green and turns red the day the
-# claim starts to hold. Delete this line to make the test strict.
-set_tests_properties(paper.gradient_beats_bilateral.cloud PROPERTIES WILL_FAIL TRUE LABELS known_failure)
+set_tests_properties(paper.gradient_beats_bilateral.cloud PROPERTIES LABELS known_failure)

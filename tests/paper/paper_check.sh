@@ -8,8 +8,9 @@
 #       writes eq. 3 (gkdenoise --rmslab) to WORKDIR/rms.txt: "scene method rms".
 #   paper_check.sh lower WORKDIR
 #       asserts that each filter lowers the RMS of the path-traced input.
-#   paper_check.sh beats WORKDIR SCENE
-#       asserts that gradient (the paper's filter) beats bilateral on SCENE.
+#   paper_check.sh beats WORKDIR SCENE [known_failure]
+#       asserts that gradient (the paper's filter) beats bilateral on SCENE
+#       (with known_failure: that it does not, and that the rows are there).
 #   paper_check.sh best WORKDIR SCENE
 #       asserts that volume (our denoiser) beats every other filter on SCENE.
 #
@@ -77,14 +78,22 @@ lower)
     }' "$work/rms.txt"
   ;;
 beats)
-  work=$1; scene=$2
-  awk -v sc="$scene" '
+  # A third argument `known_failure` expects the claim not to hold: the
+  # check then passes only on the rows being there and the claim failing,
+  # and fails on missing rows or on the day the claim starts to hold.
+  work=$1; scene=$2; expect=${3:-holds}
+  awk -v sc="$scene" -v expect="$expect" '
     $1 == sc && $2 == "gradient" { g = $3 } $1 == sc && $2 == "bilateral" { b = $3 }
     END {
       if (g == "" || b == "") { print "missing rows for " sc; exit 2 }
-      ok = g + 0 < b + 0
-      printf "%s: %s gradient %s %s bilateral %s\n", (ok ? "ok" : "FAIL"), sc, g, (ok ? "<" : ">="), b
-      exit !ok
+      holds = g + 0 < b + 0
+      printf "%s: %s gradient %s %s bilateral %s\n", (holds ? "holds" : "does not hold"), sc, g, (holds ? "<" : ">="), b
+      if (expect == "known_failure") {
+        if (holds) print "FAIL: the known failure now holds: make the test strict (tests/paper/CMakeLists.txt)"
+        else print "ok: the known failure, as recorded in docs/results.md"
+        exit holds
+      }
+      exit !holds
     }' "$work/rms.txt"
   ;;
 best)

@@ -1,0 +1,4 @@
+// The SDK's standard-library helpers, included as an out-of-tree plugin
+// includes them.
+#include <gkdenoise/plugin_sdk/pixel_region.h>
+#include <gkdenoise/plugin_sdk/plugin_job.h>
