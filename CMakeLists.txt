@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 cmake_minimum_required(VERSION 3.20)
 project(gkdenoise VERSION 0.1.0 LANGUAGES C CXX
         DESCRIPTION "Gradient-kernel denoising of path-traced participating media")

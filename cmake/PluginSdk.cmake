@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # The plugin SDK: what a filter plugin built outside this tree needs. Installed
 # as the `sdk` component:
 #   include/gkdenoise/filter_plugin.h        the versioned C ABI

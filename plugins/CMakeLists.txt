@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Filter plugins: one MODULE per filter under plugins/NAME/, loaded by
 # src/denoise/plugin_host.cpp from ${GK_PLUGIN_SUBDIR}.
 #

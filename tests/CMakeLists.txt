@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Catch2 2.13 (Debian's catch2 package ships the single header).
 find_package(Catch2 2 REQUIRED)
 add_library(gk_catch_main OBJECT catch_main.cpp)

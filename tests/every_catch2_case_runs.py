@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Fails if a Catch2 test case is reached by no ctest entry: a case whose
 tags no `add_test` selects compiles, but neither ctest nor CI runs it.
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Filter benchmark: the four plugins, loaded as gkdenoise loads them, against
 # OpenCV's bilateral filter. Only this program links OpenCV; the product
 # does not.

@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Times gkdenoise's whole --denoise step on a gkrender frame against OpenCV's
 bilateral kernel on an image of the same size, alternating, in one run
 (issue 12's first target: the step within 1.5x the kernel).

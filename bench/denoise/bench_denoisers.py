@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The whole --denoise step of gkdenoise's volume and gradient filters against
 Intel Open Image Denoise (pyoidn, hdr, beauty) on the same gkrender image, in
 one run, alternating, and the time gkrender spends on its guide layers. The

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Times the four filter plugins (through the plugin host, as gkdenoise runs
 // them) and cv::bilateralFilter on the same synthetic Lab image, and reports
 // medians: the 400x400 13x13 comparison of issue 3, then the gradient

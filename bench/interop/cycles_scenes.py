@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The Cycles scenes of bench/interop: three VDB media, rendered as a Blender
 user renders them, with Cycles' default pixel filter (Blackman-Harris 1.5 px)
 and film (opaque: the world is seen through and around the medium).

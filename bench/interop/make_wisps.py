@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Writes wisps.vdb: a thin, wispy medium unlike testdata's cloud and smoke.
 
 Filaments of ridged, domain-warped noise inside a soft ellipsoid, most of it

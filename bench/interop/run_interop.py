@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """gkdenoise on Blender Cycles renders, against Cycles' own OIDN (docs/interop.md).
 
 For each scene of bench/interop/cycles_scenes.py (cloud, smoke, wisps), with

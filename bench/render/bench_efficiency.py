@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Efficiency of gkrender builds against each other, in one alternating run:
 render time times per-pixel variance, on the same scene, seeds 1..N each.
 

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // gkrender's preprocessing of a large VDB, stage by stage: reading the file,
 // the density grid (finite check, NanoVDB conversion, majorants, minorants)
 // and the surface mask, on 1 thread and on all the threads asked for, in the

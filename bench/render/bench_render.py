@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Renderer benchmark: gkrender vs Mitsuba 3 volpath, side by side in one run,
 plus how gkrender's time grows with resolution, spp and density scale.
 

@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Independent check of gkrender against Mitsuba 3's volpath.
 
 Renders one scene with gkrender and with Mitsuba 3 (the one-to-one mapping of

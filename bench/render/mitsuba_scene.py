@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Shared helpers for the Mitsuba 3 cross-check and the render benchmark.
 
 Builds the Mitsuba 3 scene dict that corresponds one-to-one to a gkrender scene

@@ -1,4 +1,6 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Convert an OpenVDB float grid to a Mitsuba 3 `.vol` grid file, placed so
 that Mitsuba's `gridvolume` reproduces gkrender's density everywhere.
 

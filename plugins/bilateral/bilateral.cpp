@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The bilateral filter of Tomasi & Manduchi (1998) in CIE Lab: the baseline
 // that the paper's gradient kernel improves on.
 #include "common/bilateral_kernel.h"

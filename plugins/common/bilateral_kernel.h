@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The bilateral weight, shared by `bilateral` (centre value = the pixel
 // itself) and `extbilateral` (centre value = a pre-filtered estimate).
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The part of the image whose result the host uses (gkd_filter_job's
 // region and region_pixels): the window drivers compute only the rows and
 // blocks it needs.

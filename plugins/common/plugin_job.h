@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // What every filter plugin's `run` does around its kernel: parameter access,
 // the window-size check, and turning failures into job->error, because no C++
 // exception may cross the C ABI.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The window-filter driver for weights that are symmetric, w(x,y) = w(y,x)
 // (bilateral, gradient): each unordered pair {x, y} is weighted once and
 // added to the sums of both pixels, which halves the exps per pixel.

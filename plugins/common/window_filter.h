@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Shared machinery of the window filters: planar (SoA) images, the spatial
 // weight table, and one SIMD driver that walks a clipped (2r+1)^2 window.
 //

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The extended bilateral filter of Xu & Pattanaik (2005): a bilateral filter
 // whose range kernel compares the neighbours with a Gaussian-smoothed estimate
 // of the centre, so that a Monte Carlo outlier at x does not protect itself.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The paper's filter (section 2.3, eq. 1-2): the bilateral filter with the
 // gradient kernel wG added to its range kernel.
 #include "common/plugin_job.h"

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The trilateral filter of Garnett et al. (2005): a bilateral filter that
 // switches, per pixel pair, from the range kernel to an impulse kernel driven
 // by ROAD, the rank-ordered absolute differences that flag outliers.

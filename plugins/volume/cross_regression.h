@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The core of the `volume` filter: NL-means weights from one half buffer,
 // variance-normalised (Rousselle et al. 2012), and a weighted first-order
 // regression of the other half buffer on noise-free guides (NFOR, Bitterli et

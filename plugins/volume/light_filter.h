@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // One light component of the volume filter: NL-means weights and the
 // regression on the guides (cross_regression.h) in candidate windows, and
 // the per-pixel choice between the candidates by an estimate of each one's

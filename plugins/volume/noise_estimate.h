@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The noise of one render, estimated from the render itself, for a light that
 // comes without half buffers or a variance layer (a production renderer's
 // single frame). The guides are noise-free and the light is close to a linear

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The volume filter's fit at half resolution (its `scale=2`, the default
 // from 256x256 up). The layers are averaged over 2x2 pixels, the regression
 // of cross_regression.h runs on that image with windows of half the radius,

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The volume denoiser: direct and indirect light filtered apart (as SVGF does),
 // and a production renderer's remainder (the background seen through the
 // medium), each by NL-means weights and a first-order regression on

@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Flicker on the built-in animated shot, cloud-anim (issue 10, part 3).
 
 Run through scripts/measure-flicker, which sets up the venv. For each sample

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Writes a gkrender scene file (docs/scene-format.md) from a Blender scene.
 
 Run inside Blender:

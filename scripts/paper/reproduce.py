@@ -1,4 +1,6 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Reproduce the paper's Table 1 and Figs. 1-7 on gkrender's Cloud and Smoke.
 
 Run through scripts/reproduce-paper, which sets up the venv. Every number in

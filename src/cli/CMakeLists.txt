@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # The gkdenoise command-line stack machine as a library, so tests can drive it
 # without a process; src/tools/gkdenoise.cpp is a thin main over it.
 add_library(gk_cli STATIC command_line.cpp commands.cpp session.cpp)

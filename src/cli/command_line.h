@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Tokens of the gkdenoise command line: how a "--cmd:name=value" token splits
 // into a command and its modifiers, and how an error points at a token.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The one table of gkdenoise commands: name, arguments, help line, accepted
 // modifiers and action. Parsing, help and "did you mean" all read it.
 #pragma once

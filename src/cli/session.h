@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The gkdenoise stack machine: the image stack, the options in force, and the
 // left-to-right run over one command line (once per frame of a sequence).
 #pragma once

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Small utilities shared by both programs: the AOV layer list, atomic output,
 # spelling hints, user strings cut short for messages, frame sequences, the
 # progress bar, Ctrl-C as a request, the peak memory and its reuse, loops

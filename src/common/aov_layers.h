@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The one list of the layers gkrender writes and gkdenoise reads: name,
 // channels, colour or data, flat or deep. Film, both EXR writers and
 // gkdenoise's layer lookup all read this table; docs/aovs.md describes each.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Outputs are written beside their final name, checked, flushed to disk and
 // renamed into place, so an interrupted or failed write never leaves a
 // truncated file under the real name; SIGINT, SIGTERM and SIGHUP remove the

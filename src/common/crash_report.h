@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Names the culprit of a crash. Code that runs what we did not write (a
 // filter plugin's descriptor and run) holds a CrashAttribution; a fatal
 // signal meanwhile prints which code crashed and where, removes the

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A user's string as it goes into a message. A scene key, a grid name or a
 // value of a gigabyte must not become a gigabyte of error message.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The OpenEXR compression names both programs accept, checked up front: OIIO
 // silently writes zip for a name it does not know (issue 9).
 #pragma once

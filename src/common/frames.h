@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Frame sequences, the oiiotool way: '#' (four digits) and '@' (one digit
 // each) wildcards, inline ranges ("shot.1-10#.exr") and --frames; and
 // Blender's way: a run of two or more '#' is one digit each ("####" is four).

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Rereading a written image before it is renamed into place: OIIO's PNG and
 // JPEG writers do not report a failed write (a full disk), so a truncated
 // file would otherwise be committed with exit 0.

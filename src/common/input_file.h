@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Inputs that must be regular files. A fifo, a device or a socket given as
 // a scene, a VDB, an image or an OCIO config would block a reader forever
 // (/dev/zero never ends, a fifo waits for a writer).

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Ctrl-C as a request rather than an end: while an InterruptRequest lives,
 // the first SIGINT only sets a flag that long work polls at its safe points
 // (gkrender finishes the pass in progress and writes what it has), and a

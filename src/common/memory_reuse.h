@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Freed image buffers kept for the next ones, instead of returned to the
 // kernel and faulted in again.
 #pragma once

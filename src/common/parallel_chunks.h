@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Loops over rows or pixels on OIIO's pool, split so that every thread gets
 // work whatever the count.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A terminal progress bar with ETA. Silent when stderr is not a terminal so
 // farm logs are not filled with carriage returns.
 #pragma once

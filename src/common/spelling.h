@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // "Did you mean ...?" for misspelled commands, modifiers, keys and grids.
 #pragma once
 

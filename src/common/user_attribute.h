@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Header attributes a user adds (gkrender --attrib, gkdenoise --attrib): a
 // farm's or a pipeline's record of what made a file.
 #pragma once

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Filter plugin host: discovery, dlopen, descriptor and parameter checks.
 add_library(gk_denoise_plugins STATIC plugin_host.cpp pixel_repair.cpp)
 target_include_directories(gk_denoise_plugins PUBLIC ${PROJECT_SOURCE_DIR}/include

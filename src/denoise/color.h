@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Colour for the denoiser: which OCIO config, which colour spaces, whole-buffer
 // OCIO conversions, and the exact CIE XYZ <-> L*a*b* formula.
 //

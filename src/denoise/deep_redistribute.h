@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Deep in, deep out: a deep image is denoised flattened, and the change is
 // then handed back to each pixel's deep samples, so that compositors can
 // still hold the cloud behind and in front of other elements.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The --denoise operation, in OpenImageIO's ImageBufAlgo shape: filter the
 // light layers of a render (gkrender's, or a production renderer's through a
 // preset) and rebuild the beauty as colour - light + filtered light, which

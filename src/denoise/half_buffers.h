@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Half buffers from two renders: a production renderer writes no half
 // buffers, but two renders of one frame with different seeds are exactly two
 // disjoint halves of its samples. The volume filter needs nothing else but

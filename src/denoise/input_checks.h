@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Sanity checks of the layers --denoise is pointed at. Renders not from
 // gkrender name their passes differently, and a layer of the wrong kind
 // (mist as a mask, a colour pass as a gradient, a direct pass without the

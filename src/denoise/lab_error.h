@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The paper's error metric (eq. 3): the RMS over pixels of the CIE L*a*b*
 // distance between two images, and the per-pixel distance (Delta E 1976).
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Finding layers and channels of an EXR by name, and reading them: the
 // lookup that --denoise and --rmslab share, with errors that name the layers
 // a file has and the modifier to pass.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // What the filter plugins are promised about their inputs (finite Lab values,
 // unit-or-zero gradients), made true in one place for the host and the
 // --denoise pipeline alike.

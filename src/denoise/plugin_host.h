@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Discovers, loads and validates filter plugins, and runs them with checked
 // parameters. This is the only code that touches dlopen.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The remainder of a production renderer's frame: colour - direct - indirect.
 // Cycles', Arnold's and Karma's volume passes leave out what the camera sees of
 // the background through the medium (in gkrender's own files the direct layer

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The layer names of the renderers whose files --denoise reads: gkrender's
 // own, and the volume passes of Blender Cycles, Arnold and Karma, from each
 // renderer's documentation and files (docs/gkdenoise.md lists the sources).

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The temporal pass of --denoise:frames=K: before the spatial filter, each
 // light's half buffers are averaged with those of up to K frames before and
 // after, reprojected along gkrender's motion AOVs. A neighbour's sample is

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # gkshot: the farm front end, a Python package (src/farm/gkshot) run by a
 # launcher in bin/ with the Python of .venv-farm/ (scripts/farm/ensure-venv).
 set(GK_FARM_PYTHON "${PROJECT_SOURCE_DIR}/.venv-farm/bin/python" CACHE FILEPATH

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # gk_render: the volumetric path tracer behind gkrender.
 add_library(gk_render STATIC
     aov_output.cpp camera.cpp half_render.cpp sample_sums.cpp sample_sums_file.cpp deep_output.cpp density_grid.cpp vdb_file_check.cpp film.cpp grid_medium.cpp

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 #include "aov_output.h"
 
 #include <OpenImageIO/imagebuf.h>

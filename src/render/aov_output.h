@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Writes a Film as OpenEXR: one flat multi-layer file (through OIIO) and
 // optionally one deep scanline file (through the OpenEXR deep API). Channel
 // names and meanings are documented in docs/aovs.md.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A pinhole perspective camera. Pixel (0,0) is the top-left; the field of view
 // spans the shorter image axis unless told otherwise (Blender's sensor fit
 // "Auto" is the longer one).

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Deep scanline output through the OpenEXR deep API (OIIO 2.4 can write deep
 // EXR too, but its DeepData copies every sample once more; here the film's
 // samples are laid out per channel a band of rows at a time, and handed to

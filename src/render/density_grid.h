@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A density grid for rendering: the OpenVDB grid converted to NanoVDB for fast
 // read-only lookups, plus a coarse grid of density bounds per cell: majorants
 // for free-flight sampling, minorants for residual ratio tracking.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A discrete distribution sampled by inverting its CDF (pbrt-v4's
 // PiecewiseConstant1D, restricted to the discrete part). None of our
 // dependencies offers one: OIIO and OpenVDB have no sampling distributions.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A lat-long environment map: radiance from every direction, read from an
 // image (EXR, or anything OIIO reads), piecewise constant per texel.
 //

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A camera in OpenEXR's standard header attributes worldToCamera and
 // worldToNDC (ImfStandardAttributes.h), which gkrender writes and production
 // renderers write too. Reading them gives gkrender the camera of another

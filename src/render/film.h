@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The image being made: one interleaved float plane per layer of the AOV list
 // (common/aov_layers.h, docs/aovs.md). Each pixel is written by exactly one
 // thread.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Vectors, rays and boxes for the renderer. Imath (shipped with OpenEXR) gives
 // the vector type, so AOVs go to EXR without conversion.
 #pragma once

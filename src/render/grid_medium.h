@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A heterogeneous medium from a NanoVDB density grid: sigma_t = scale * density.
 // Lookups run in the grid's index space; the ray parameter stays in world
 // units because the index-space direction is left unnormalised.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Noise-free guides for the denoiser, computed deterministically from the
 // scene rather than from the random walk (docs/aovs.md):
 //   guide_direct    single scattering by quadrature along the camera ray:

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A frame's two halves rendered apart (gkrender --sample-half a, b) and
 // joined (--join-halves): the farm's way to put one frame on two machines.
 // The join checks that both halves are of the image it makes.

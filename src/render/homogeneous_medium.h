@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A box of constant extinction: the analytic reference for the grid medium.
 #pragma once
 

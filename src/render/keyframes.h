@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A value keyed over the frames of a shot: piecewise linear between keys,
 // held before the first key and after the last (docs/scene-format.md,
 // "Animation"). Linear keeps a motion AOV exact between keys; a smooth path

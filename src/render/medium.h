@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The medium interface (after pbrt-v4's base/medium.h) and the generic
 // free-flight walker over majorant segments.
 //

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // What a render holds in memory at its peak, estimated before it starts, so
 // that gkrender can refuse a render that cannot fit instead of ending minutes
 // later in std::bad_alloc.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Gradient noise and fBm for the procedural scenes. Hand-written because none
 // of our dependencies exports a 3D noise function (OIIO's noise lives in its
 // texture internals; OpenVDB has none).

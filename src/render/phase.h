@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Henyey-Greenstein phase function. Convention (pbrt's): `wo` points back
 // along the incoming path, towards the previous vertex, and `wi` towards the
 // next one, so the scattering angle has cos(theta) = -dot(wo, wi); g > 0

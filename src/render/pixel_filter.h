@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The pixel filter: how far from its pixel a camera sample may land, and with
 // what weight. Sampled in proportion to the filter (filter importance
 // sampling, as Cycles does), so every sample has weight one and the image

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The built-in scenes, generated procedurally with OpenVDB: a cumulus cloud
 // and a smoke plume, and cloud-anim, the cloud evolving under an orbiting
 // camera over 48 frames. Both have smooth regions and strongly fluctuating

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Renders a Scene into a Film: passes of samples over the whole image, pixels
 // in parallel tiles, each pixel's samples in order.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Per-sample random streams. Each (pixel, sample) pair gets its own PCG32
 // stream derived from the seed, so the image does not depend on how pixels are
 // spread over threads. (OIIO's hash functions are not a seeded stream

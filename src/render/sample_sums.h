@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The sums of each pixel's camera samples, kept apart for the even- and the
 // odd-numbered samples. A render's layers are computed from the two halves'
 // sums added in one fixed order, so that the halves may be traced by two

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The file a half render writes (gkrender --sample-half): one half's
 // per-pixel sums exactly as traced, for gkrender --join-halves to develop
 // into the image one render of all the samples would have made. Documented

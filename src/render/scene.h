@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // What is rendered: the scene description read from JSON (docs/scene-format.md)
 // or built in, and the renderable scene made from it.
 #pragma once

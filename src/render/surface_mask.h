@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Which voxels the AOV surface can lie in: one bit per voxel [v, v+1)^3 of
 // the index space, set when the trilinear density inside it can reach the
 // surface threshold, i.e. when the largest of its eight corner values does.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Affine transforms for placing a medium and a camera in the world: a 3x4
 // matrix acting on column vectors (p' = A p + t), the convention of Blender's
 // matrix_world and of pbrt's Transform, read from scene files as a 4x4

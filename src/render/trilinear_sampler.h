@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Trilinear density lookups in a NanoVDB float grid's index space.
 //
 // NanoVDB's SampleFromVoxels<Acc, 1, true> gives the same values (this class

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A structural check of an OpenVDB file before OpenVDB reads it: OpenVDB
 // trusts the sizes it reads, so a truncated file cost 16.6 GB of memory and
 // 48 s before failing with a 4 GB message. The grid descriptors at the head

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The volumetric path tracer (after Mitsuba 3's volpath and pbrt-v4's
 // VolPathIntegrator, specialised to one grey-extinction medium in vacuum).
 // Each block of the path loop is a function: free-flight sampling, emitter

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # The bad-input corpus of testdata/bad/: every case a clear error, a
 # non-zero exit, no crash and no file left behind.
 add_test(NAME bad_inputs

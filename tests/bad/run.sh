@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Runs the bad-input corpus (testdata/bad/cases.txt) through both programs.
 # Each case must exit non-zero and below 128 (no crash, no abort), print an
 # error that matches its message, and leave nothing in the work folder.

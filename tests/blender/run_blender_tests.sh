@@ -1,4 +1,6 @@
 #!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # ctest's driver for the Blender extension's test (tests/blender/test_blender_addon.py).
 #
 #   run_blender_tests.sh GKRENDER GKDENOISE SOURCE_DIR

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The gkdenoise Blender extension, end to end, with bpy 4.2 from PyPI.
 
 Builds a tiny Cycles shot around testdata/cloud.vdb (32x24, 4 spp, an

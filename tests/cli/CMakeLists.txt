@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Tests of the gkdenoise program: colour, the --denoise pipeline, the command
 # line (run through the real binary) and equivalence with oiiotool.
 add_executable(gk_cli_tests

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Colour: the OCIO config choice, the XYZ space choice and the exact CIE Lab.
 #include <catch2/catch.hpp>
 

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The command-line grammar: modifiers, error marking, frame wildcards, help.
 #include <sstream>
 

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The --denoise pipeline against the plugins run directly: the mask blend,
 // beauty = direct + filtered indirect, what is kept, and NaN repair.
 #include <catch2/catch.hpp>

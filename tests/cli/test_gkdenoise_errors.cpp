@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Errors and messages of the real gkdenoise binary: each is a clear message,
 // a non-zero exit status, and no output file.
 #include <filesystem>

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // gkrender's memory estimate (render/memory_estimate.h) against the peak the
 // real program reaches: a deep render must stay within what check_memory
 // counted for it.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // For each command both tools have, gkdenoise's result equals oiiotool's on
 // the same inputs: same channels, formats and windows, and identical pixels.
 #include <catch2/catch.hpp>

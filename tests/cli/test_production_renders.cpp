@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // --denoise on renders from production renderers: Cycles-, Arnold- and
 // Karma-style files with their layer names, no direct layer and no guides.
 // What must hold: the light the volume layers do not carry (the sky) is kept,

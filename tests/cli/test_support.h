@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Shared helpers for the gkdenoise tests: synthetic gkrender-like EXRs, a
 // scratch folder, and running the real binaries.
 #pragma once

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // --denoise:frames=K, the temporal window: the averaging against what
 // statistics predicts, rejection of what does not match, reprojection, and
 // the whole chain on a shot rendered by gkrender.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Tests of the filter plugin host and of the filters, run through the
 # built plugins exactly as gkdenoise loads them.
 

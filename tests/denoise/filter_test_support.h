@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Running the built filter plugins from tests, and the test images.
 #pragma once
 

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // One pass over the largest window's offsets serves the smaller windows of
 // the volume filter (plugins/volume/cross_regression.h): each must get
 // exactly what a pass of its own gives. Which offsets go through the vector

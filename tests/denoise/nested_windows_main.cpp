@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // test_nested_windows_<isa>: nested_windows.cpp compiled for one ISA level,
 // run where the CPU has it (this file is compiled for the baseline, so that
 // the check below runs anywhere). Exit 77, which ctest counts as skipped,

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 /* A tiny filter plugin built outside plugins/, as a third party would, and in
  * C, to show that <gkdenoise/filter_plugin.h> and its export macro compile as
  * C: out = gain * Lab. The CMake file builds it under several names and API

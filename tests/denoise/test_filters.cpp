@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The four filters against naive references written straight from their
 // formulas (double precision, scalar loops, no tables), and against the
 // closed-form cases the paper's equations give.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // How the host's and the plugins' loops are split across threads.
 #include <algorithm>
 #include <atomic>

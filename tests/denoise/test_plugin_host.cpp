@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The plugin host: discovery, the ISA variant choice, descriptor checks,
 // strict parameters, help text and the input repairs it promises plugins.
 #include <algorithm>

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The `volume` filter (plugins/volume) run through the built plugin as
 // gkdenoise loads it: against a naive double-precision reference written
 // straight from the algorithm documented in plugins/volume/cross_regression.h,

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A C++ filter plugin whose run lets an exception out, across the C ABI, as a
 // plugin that does not use plugins/common/plugin_job.h's wrapper might: the
 // host must name the plugin, not print the bare message.

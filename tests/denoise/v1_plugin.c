@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 /* A plugin as version 1 of the ABI laid it out (the descriptor began with
  * `int api_version`, and had no struct sizes), compiled against a copy of that
  * layout: the host must refuse it naming both versions, not misread it. */

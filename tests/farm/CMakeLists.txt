@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # gkshot on a Dask cluster of its own on 127.0.0.1 and as an OpenJD job
 # (test_farm.py). Needs the farm venv (scripts/farm/ensure-venv; scripts/test
 # makes it): without it the test fails and says so.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """gkshot on a real Dask cluster on loopback, and as an OpenJD job: every
 output equals the one-process run bit for bit; a killed worker's task is
 retried elsewhere; re-runs do only what is missing; bad plans are refused

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Faults through the real programs: a full disk for every output format,
 # SIGINT and SIGTERM during a write, outputs all or none.
 add_test(NAME faults

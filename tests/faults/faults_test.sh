@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Faults, through the real programs: a full disk (ulimit -f makes writes past
 # the limit fail, as ENOSPC does) for each format we write, SIGTERM, SIGINT
 # and SIGKILL during a write, SIGINT during a render (once, and twice), two

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Fuzz targets (docs/robustness.md). With GK_FUZZ=ON and clang, each builds as
 # a libFuzzer binary, fuzz_<name>; in every build, replay_<name> runs the
 # target on tests/fuzz/corpus/<name>/ (seeds and minimised crashers) in ctest.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // libFuzzer target: gkdenoise's command-line grammar. The input is split into
 // tokens at newlines; every token goes through the command and modifier
 // parser, the frame-pattern parser and the spelling hints.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // libFuzzer target: an EXR file through gkdenoise's whole --denoise chain
 // (reading, layer lookup and checks, Lab, the filters, the blend, the write),
 // run in process as the command line runs it. A bad file must be refused

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // libFuzzer target: the scene-file loader, from JSON text to a validated
 // scene description. Bad input must be a SceneError, nothing else.
 #include <cstddef>

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // libFuzzer target: the VDB loader. The input is written to a file and read
 // as gkrender reads a scene's VDB; a bad file must be a std::runtime_error
 // with a message, never a crash or a huge allocation (the corpus holds a

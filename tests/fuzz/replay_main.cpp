@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Runs a fuzz target on the files given, for ctest: the seed corpus and the
 // minimised crashers of tests/fuzz/corpus/ replay under the normal build, so
 // a fixed crash stays fixed without clang or libFuzzer.

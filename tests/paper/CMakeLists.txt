@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # A small version of scripts/reproduce-paper (docs/results.md): 64x64 Cloud and
 # Smoke, 16 spp against a 256 spp reference, the four filters with the paper's
 # section 3 parameters, and the volume denoiser. bash + awk + the two binaries;

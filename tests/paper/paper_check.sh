@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Small version of scripts/reproduce-paper (see docs/results.md), for ctest.
 #
 #   paper_check.sh render GKRENDER GKDENOISE WORKDIR

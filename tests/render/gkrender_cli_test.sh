@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # gkrender's command line: clear errors, non-zero exits, no half-written files,
 # and `oiiotool --flatten` of the deep output reproducing the flat beauty.
 set -u

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Shots: keyed values, frames of a scene, and the motion AOVs checked against
 // the pinhole projection worked out by hand.
 #include <catch2/catch.hpp>

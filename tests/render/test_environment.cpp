@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The lat-long environment map against quadrature and against the constant
 // environment: orientation, pdf normalisation, importance sampling, the MIS
 // pair of emitter and phase sampling, and a whole render.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A camera in OpenEXR's worldToCamera and worldToNDC: what gkrender writes
 // projects as its camera does, by OpenEXR's definitions, and what it reads
 // back (or from a matrix written by hand) is the same camera.

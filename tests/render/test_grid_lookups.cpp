@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The grid's lookup structures against naive references: the leaf-reading
 // trilinear sampler against NanoVDB's own, the surface mask against the
 // densities it summarises, and the surface probe against a fine march.

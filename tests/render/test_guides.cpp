@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The noise-free guides against analytic single scattering and optical
 // depth, and against the Monte Carlo layers they stand for.
 #include <catch2/catch.hpp>

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // A frame's halves traced apart (--sample-half), written, read back and
 // joined (--join-halves) give the film of one render of all the samples.
 #include <catch2/catch.hpp>

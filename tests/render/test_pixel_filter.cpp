@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The pixel filter: samples land in proportion to the filter, which is
 // checked against each filter's own formula integrated naively, and a
 // rendered mask across a straight edge is the filter's CDF there.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Properties of the whole render: determinism, AOV consistency, deep output.
 #include <catch2/catch.hpp>
 

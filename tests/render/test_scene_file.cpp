@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Scene files: keys read as written, and clear errors for bad input.
 #include <catch2/catch.hpp>
 

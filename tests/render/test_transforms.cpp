@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Placing a medium and a camera in the world: a medium transform and a
 // camera matrix, as Blender's matrix_world gives them, and the field of view
 // along either axis.

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Physics against physics: analytic transmittance, white furnace, the
 // homogeneous equivalent of a constant grid, and brute-force marching.
 #include <catch2/catch.hpp>

@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # Installs the SDK component into a temporary prefix, builds a plugin against
 # it with CMake (find_package) and with pkg-config, and has gkdenoise load
 # both. Nothing of the source tree is on the consumers' include path.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """gkdenoise for Blender: denoise Cycles renders of VDB volumes in one step.
 
 For each frame it exports the scene as gkrender reads it, renders gkrender's

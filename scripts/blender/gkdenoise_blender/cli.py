@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """Denoise a Cycles shot from the command line: the render-farm form of the add-on.
 
 Inside Blender (the .blend is Blender's own argument; ours follow '--'):

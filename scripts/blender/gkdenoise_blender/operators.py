@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """The operators: set up the passes, denoise rendered frames (or render and
 denoise them), and denoise the Render Result.
 

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """The steps of denoising a Cycles shot that need neither Blender nor its UI.
 
 Finding the two programs, reading frame ranges, naming each frame's files,

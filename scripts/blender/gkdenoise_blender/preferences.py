@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """Add-on preferences: where gkrender and gkdenoise are.
 
 Empty fields mean "find it": $GKDENOISE_BIN_DIR, then PATH, so a studio that

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """The per-scene settings of the panel (scene.gkdenoise), saved in the .blend.
 
 They belong to the shot rather than to the user: the frames to denoise, where

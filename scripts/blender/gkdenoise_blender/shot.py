@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """Denoising a Cycles shot frame by frame: the steps that need Blender, not its UI.
 
 For each frame: set it (the camera and the volume may be animated), render it

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Copyright Contributors to the gkdenoise project.
 """The panel (Output Properties > gkdenoise) and the Render menu entries.
 
 The panel says first whether the scene's renders can be denoised and, if

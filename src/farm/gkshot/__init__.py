@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """gkshot: a shot of gkrender and gkdenoise tasks on a farm.
 
 A shot plan (a JSON file, docs/farm.md) becomes a graph of tasks: renders

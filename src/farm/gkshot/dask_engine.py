@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Runs a shot's task graph on Dask distributed: a scheduler's cluster, or
 a local one. Dask places, retries and reports; each task is a process of
 gkrender or gkdenoise (task_process.py)."""

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Frame ranges and wildcards with gkrender's and gkdenoise's meaning.
 
 '#' alone is four digits; a run of two or more '#' is one digit each (as

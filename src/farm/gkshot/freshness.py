@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """Whether a task's outputs are already on disk, whole, and made by the task
 as it stands now (its fingerprint in their headers), so that a re-run does
 only what is missing."""

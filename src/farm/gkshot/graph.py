@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The task graph of a shot plan: what runs, on what it depends, and the
 fingerprint that says whether an output on disk is already the one a task
 would make."""

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The shot as an Open Job Description job template (jobtemplate-2023-09,
 the format AWS Deadline Cloud runs): the frame range is a job parameter and
 each step's parameter space; the denoise step depends on the render step.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """The shot plan: one JSON file that says what a shot is (docs/farm.md).
 
 Every refusal names the plan file and the key, and says what would do.

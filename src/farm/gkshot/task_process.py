@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 """What a worker does with a task: run its program as a process with the
 worker's thread count. Self-contained (the standard library only), because
 gkshot sends this module to Dask workers by value: they need Python and

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Parallel light from one direction (the sun): a delta in direction, found
 // only by emitter sampling. Its direction may be keyed over a shot.
 #pragma once

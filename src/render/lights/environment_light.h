@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // Light from every direction at infinity: a constant radiance, or a lat-long
 // map times a scale. A map is sampled by its own importance
 // (environment_map.h) and MIS-weighted against the phase samples; a constant

@@ -1,3 +1,5 @@
+// SPDX-License-Identifier: Apache-2.0
+// Copyright Contributors to the gkdenoise project.
 // The light interface (the shape of pbrt-v4's base/light.h): what the
 // integrator and the guides ask of any light. A light type is one file pair
 // here plus its parser entry in scene.cpp.

@@ -1,3 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright Contributors to the gkdenoise project.
 # A filter plugin built as a third party builds one: against an installed
 # gkdenoise SDK found by find_package, from tests/denoise/out_of_tree_plugin.c.
 cmake_minimum_required(VERSION 3.20)
