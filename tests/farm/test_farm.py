@@ -180,7 +180,7 @@ def test_a_killed_worker_s_render_is_retried_on_the_other(tmp_path, cluster, ref
     assert shot.returncode == 0, stderr
     check_against_reference(tmp_path, reference)
     assert no_temporaries(tmp_path) == []
-    assert gkrender_children({render.pid}) == []
+    assert not psutil.pid_exists(render.pid) or render.status() == psutil.STATUS_ZOMBIE
     tasks = build_graph(load_plan(plan))
     assert all(is_current(t) for t in tasks.values())
 
@@ -281,6 +281,13 @@ def test_a_memory_request_no_worker_meets_is_refused_before_any_task(tmp_path):
     assert not list((tmp_path / "render").glob("*"))
 
 
+def test_threads_no_worker_has_cores_for_are_refused_before_any_task(tmp_path):
+    result = run(GKSHOT + [write_plan(tmp_path, task_threads=4), "--local", "1"])
+    assert result.returncode == 1
+    assert "task_threads: no worker offers 4 of 'cores'" in result.stderr
+    assert not list((tmp_path / "render").glob("*"))
+
+
 def test_an_unreachable_scheduler_is_refused_before_any_task(tmp_path):
     plan = write_plan(tmp_path)
     result = run(GKSHOT + [plan, "--dask", "tcp://127.0.0.1:9", "--connect-timeout",
@@ -311,3 +318,8 @@ def test_a_truncated_or_foreign_output_is_not_current(tmp_path, reference):
     exr.write_bytes(whole[:2000])
     assert output_fingerprint(str(exr)) is None
     assert output_fingerprint(str(reference / "shot.0001.exr")) is None  # no attribute
+    # A render stopped by Ctrl-C carries the fingerprint but not all its samples.
+    stopped = run(["oiiotool", reference / "shot.0001.exr", "--attrib", "gkshot:task", "abc",
+                   "--attrib:type=int", "gkrender:spp_requested", "8", "-o", exr])
+    assert stopped.returncode == 0, stopped.stderr
+    assert output_fingerprint(str(exr)) is None

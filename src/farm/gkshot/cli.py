@@ -45,7 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     where = parser.add_mutually_exclusive_group(required=True)
     where.add_argument("--dask", metavar="ADDRESS",
                        help="run on the cluster of the Dask scheduler at ADDRESS "
-                            "(tcp://host:8786); each task takes its worker's threads")
+                            "(tcp://host:8786); each worker thread runs one task")
     where.add_argument("--local", metavar="N", type=int,
                        help="run on a local Dask cluster of N worker processes")
     where.add_argument("--openjd", metavar="JOB.yaml",
@@ -54,8 +54,8 @@ def _parser() -> argparse.ArgumentParser:
     where.add_argument("--dry-run", action="store_true",
                        help="list every task and whether it would run")
     parser.add_argument("--threads-per-worker", metavar="T", type=int, default=1,
-                        help="with --local: threads of each worker, and so of each "
-                             "task (default 1)")
+                        help="with --local: threads of each worker, so tasks at once "
+                             "on it (default 1; the plan's task_threads sets a task's)")
     parser.add_argument("--force", action="store_true",
                         help="run every task, even those whose outputs are current")
     parser.add_argument("--report", metavar="FILE.json",
@@ -134,8 +134,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gkshot: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("\ngkshot: interrupted; the tasks in progress were cancelled, and a "
-              "re-run does only what is missing", file=sys.stderr)
+        print("\ngkshot: interrupted; tasks not started were dropped (on a remote "
+              "cluster, those running finish), and a re-run does only what is "
+              "missing", file=sys.stderr)
         return 130
     finally:
         cluster = client.cluster

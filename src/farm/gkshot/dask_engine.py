@@ -35,24 +35,34 @@ def connect(address: str | None, local_workers: int, threads_per_worker: int,
     cluster = distributed.LocalCluster(
         n_workers=local_workers, threads_per_worker=threads_per_worker,
         processes=True, dashboard_address=":0",
-        resources={"memory": memory / local_workers})
+        resources={"memory": memory / local_workers, "cores": threads_per_worker})
     return distributed.Client(cluster)
 
 
 def _check_resources(client, plan: ShotPlan) -> dict | None:
-    """The resources each task asks for; refuses a request no worker meets,
-    which would leave the tasks waiting for ever."""
-    if plan.task_memory_gb is None:
+    """The resources each task asks for: `cores` when a task takes more than
+    one thread (each of a worker's threads runs a task, so a task of T
+    threads must hold T of the cores the worker declares), `memory` when the
+    plan asks. Refuses a request no worker meets, which would leave the
+    tasks waiting for ever."""
+    wanted = {}
+    if plan.task_threads > 1:
+        wanted["cores"] = (plan.task_threads, "task_threads", "--resources cores=N",
+                           lambda v: f"{v:g}")
+    if plan.task_memory_gb is not None:
+        wanted["memory"] = (plan.task_memory_gb * 1e9, "task_memory_gb",
+                            "--resources memory=BYTES", lambda v: f"{v / 1e9:g} GB")
+    if not wanted:
         return None
-    need = plan.task_memory_gb * 1e9
-    workers = client.scheduler_info()["workers"].values()
-    offers = [w.get("resources", {}).get("memory", 0) for w in workers]
-    if not any(offer >= need for offer in offers):
-        raise EngineError(f"{plan.path}: task_memory_gb: no worker offers "
-                          f"{plan.task_memory_gb:g} GB (offers: "
-                          f"{', '.join(f'{o / 1e9:g}' for o in offers) or 'no workers'}); "
-                          "start workers with --resources memory=BYTES")
-    return {"memory": need}
+    workers = list(client.scheduler_info()["workers"].values())
+    for name, (need, key, hint, show) in wanted.items():
+        offers = [w.get("resources", {}).get(name, 0) for w in workers]
+        if not any(offer >= need for offer in offers):
+            raise EngineError(f"{plan.path}: {key}: no worker offers {show(need)} of "
+                              f"'{name}' (offers: "
+                              f"{', '.join(show(o) for o in offers) or 'no workers'}); "
+                              f"start workers with {hint}")
+    return {name: spec[0] for name, spec in wanted.items()}
 
 
 class _Progress:
@@ -98,7 +108,8 @@ def run_graph(client, plan: ShotPlan, tasks: dict[str, Task], to_run: list[str],
     for key in to_run:
         task = tasks[key]
         deps = [futures[d] for d in task.deps if d in futures]
-        futures[key] = client.submit(task_process.run_task, key, task.command(), *deps,
+        futures[key] = client.submit(task_process.run_task, key, task.command(),
+                                     plan.task_threads, *deps,
                                      key=f"gkshot {key} {run_id}", pure=False,
                                      retries=plan.retries, resources=resources)
     progress = _Progress(len(futures), quiet)

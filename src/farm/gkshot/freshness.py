@@ -14,6 +14,7 @@ _TILED, _DEEP, _MULTIPART = 0x200, 0x800, 0x1000
 # Scanlines per chunk by OpenEXR compression number: none, rle, zips, zip,
 # piz, pxr24, b44, b44a, dwaa, dwab.
 _LINES_PER_CHUNK = {0: 1, 1: 1, 2: 1, 3: 16, 4: 32, 5: 16, 6: 32, 7: 32, 8: 32, 9: 256}
+_FIRST_READ = 64 << 10  # most headers fit; a larger one is read again whole
 _MOST_HEADER = 16 << 20
 
 
@@ -34,10 +35,29 @@ def exr_header(path: str) -> dict[str, bytes] | None:
     must lie inside it)."""
     try:
         with open(path, "rb") as f:
-            data = f.read(_MOST_HEADER)
+            data = f.read(_FIRST_READ)
             size = os.fstat(f.fileno()).st_size
+            parsed = _parse_header(data)
+            if parsed is None and len(data) == _FIRST_READ:
+                f.seek(0)
+                data = f.read(_MOST_HEADER)
+                parsed = _parse_header(data)
     except OSError:
         return None
+    if parsed is None:
+        return None
+    flags, attributes, at = parsed
+    if flags & (_TILED | _DEEP | _MULTIPART):
+        return attributes  # only the header is checked
+    try:
+        whole = _scanline_chunks_whole(path, at, size, attributes)
+    except (OSError, ValueError, struct.error):
+        whole = False
+    return attributes if whole else None
+
+
+def _parse_header(data: bytes):
+    """(version flags, attributes, offset after the header), or None."""
     if data[:4] != _EXR_MAGIC or len(data) < 8:
         return None
     flags = struct.unpack_from("<I", data, 4)[0]
@@ -47,27 +67,26 @@ def exr_header(path: str) -> dict[str, bytes] | None:
         while True:
             name, at = _read_cstring(data, at)
             if not name:
-                break
+                return flags, attributes, at
             _, at = _read_cstring(data, at)
             (length,) = struct.unpack_from("<i", data, at)
+            if length < 0 or at + 4 + length > len(data):
+                return None
             attributes[name] = data[at + 4:at + 4 + length]
             at += 4 + length
-            if at > len(data):
-                raise _Truncated
     except (_Truncated, struct.error):
         return None
-    if flags & (_TILED | _DEEP | _MULTIPART):
-        return attributes  # only the header is checked
-    return attributes if _scanline_chunks_whole(path, data, at, size, attributes) else None
 
 
-def _scanline_chunks_whole(path, data, at, size, attributes) -> bool:
+def _scanline_chunks_whole(path, at, size, attributes) -> bool:
     try:
         _, ymin, _, ymax = struct.unpack("<4i", attributes["dataWindow"])
         lines = _LINES_PER_CHUNK[attributes["compression"][0]]
     except (KeyError, struct.error, IndexError):
         return False
     chunks = (ymax - ymin + lines) // lines
+    if chunks < 1:
+        return False
     table_end = at + 8 * chunks
     if table_end > size:
         return False
@@ -86,6 +105,8 @@ def _exr_fingerprint(path: str) -> str | None:
     header = exr_header(path)
     if header is None or FINGERPRINT_ATTRIBUTE not in header:
         return None
+    if "gkrender:spp_requested" in header:
+        return None  # a render stopped early (Ctrl-C) holds fewer samples
     # A string attribute is its bytes, with no terminator.
     return header[FINGERPRINT_ATTRIBUTE].decode("utf-8", "replace")
 

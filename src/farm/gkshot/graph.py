@@ -55,20 +55,42 @@ def _file_identity(path: str) -> list:
 
 
 def _scene_inputs(scene: str, frames: list[int]) -> list:
-    """The scene file's contents, and the identity of the VDB it names."""
+    """The scene file's contents, and the identity of the VDB and of the
+    environment maps it names."""
     if not os.path.isfile(scene):
         return [scene]
     inputs: list = [scene, _file_digest(scene)]
     try:
         with open(scene) as f:
-            vdb = json.load(f).get("medium", {}).get("vdb")
+            table = json.load(f)
+        vdb = table.get("medium", {}).get("vdb")
+        maps = [light.get("map") for light in table.get("lights", [])]
     except (OSError, ValueError, AttributeError):
-        vdb = None
+        vdb, maps = None, []
+    here = os.path.dirname(scene)
     if isinstance(vdb, str):
-        vdb = os.path.join(os.path.dirname(scene), vdb)
+        vdb = os.path.join(here, vdb)
         names = [substitute(vdb, f) for f in frames] if has_wildcard(vdb) else [vdb]
         inputs += [_file_identity(name) for name in names]
+    inputs += [_file_identity(os.path.join(here, m)) for m in maps if isinstance(m, str)]
     return inputs
+
+
+def _plugin_inputs(gkdenoise: str) -> list:
+    """The filter plugins gkdenoise loads: its own folder and
+    $GKDENOISE_PLUGIN_PATH's (a rebuilt filter changes every denoise)."""
+    folders = [os.path.join(os.path.dirname(gkdenoise), "..", "lib", "gkdenoise",
+                            "plugins")]
+    folders += [f for f in os.environ.get("GKDENOISE_PLUGIN_PATH", "").split(":") if f]
+    found = []
+    for folder in folders:
+        try:
+            names = sorted(os.listdir(folder))
+        except OSError:
+            continue
+        found += [_file_identity(os.path.join(folder, n)) for n in names
+                  if n.endswith(".so")]
+    return found
 
 
 def _chunks(frames: list[int], size: int) -> list[list[int]]:
@@ -168,7 +190,12 @@ def _fingerprint(plan: ShotPlan, task: Task, tasks: dict[str, Task]) -> str:
     fingerprints. Threads are left out: the output does not depend on them."""
     inputs = _scene_inputs(plan.scene, task.frames)
     if plan.beauty:
-        inputs += [_file_identity(substitute(plan.beauty, f)) for f in task.frames]
+        read = set(task.frames)
+        if task.kind == "guides" and plan.camera_from_beauty:  # motion: f - 1, f + 1
+            read |= {f + d for f in task.frames for d in (-1, 1)}
+        inputs += [_file_identity(substitute(plan.beauty, f)) for f in sorted(read)]
+    if task.kind == "denoise":
+        inputs += _plugin_inputs(task.program)
     record = {
         "kind": task.kind,
         "program": _file_digest(task.program),

@@ -19,7 +19,7 @@ BUILTIN_SCENES = ("cloud", "smoke", "cloud-anim")
 MOST_WINDOW = 8  # gkdenoise's --denoise:frames= takes 0..8
 
 _TOP_KEYS = {"scene", "frames", "spp", "res", "seed", "render", "beauty", "guides",
-             "denoise", "chunk", "retries", "task_memory_gb", "programs"}
+             "denoise", "chunk", "retries", "task_threads", "task_memory_gb", "programs"}
 _RENDER_KEYS = {"output", "split_halves", "guides", "options"}
 _GUIDES_KEYS = {"output", "camera_from_beauty", "options"}
 _DENOISE_KEYS = {"output", "modifiers", "options"}
@@ -58,6 +58,7 @@ class ShotPlan:
     denoise_options: list[str] = field(default_factory=list)
     chunk: int = 1
     retries: int = 2
+    task_threads: int = 1
     task_memory_gb: float | None = None
     programs: Programs | None = None
 
@@ -266,6 +267,11 @@ def load_plan(path: str) -> ShotPlan:
     if plan.chunk < 1:
         raise reader.fail("chunk", "frames per task must be at least 1")
     plan.retries = reader.typed(table, "retries", int, default=2)
+    if plan.retries < 0:
+        raise reader.fail("retries", "must be 0 or more")
+    plan.task_threads = reader.typed(table, "task_threads", int, default=1)
+    if not 1 <= plan.task_threads <= 4096:
+        raise reader.fail("task_threads", "must be in 1..4096")
     plan.task_memory_gb = reader.typed(table, "task_memory_gb", float)
     if plan.task_memory_gb is not None and plan.task_memory_gb <= 0:
         raise reader.fail("task_memory_gb", "must be above 0")
@@ -283,6 +289,15 @@ def load_plan(path: str) -> ShotPlan:
         plan.render_options = reader.options(render, "render.")
         if plan.split_halves and plan.spp is not None and plan.spp < 2:
             raise reader.fail("render.split_halves", "needs spp of 2 or more")
+        extra_outputs = {"--deep", "--preview", "--write-vdb"}
+        for option in plan.render_options:
+            if plan.split_halves and option in extra_outputs | {"--half", "--guides-only"}:
+                raise reader.fail("render.options", f"'{option}' cannot be given with "
+                                  "split_halves: half renders write only their sums")
+        for flag, value in zip(plan.render_options, plan.render_options[1:]):
+            if flag in extra_outputs and not has_wildcard(value):
+                raise reader.fail("render.options", f"{flag} '{value}' has no frame "
+                                  "wildcard: every frame's task would write it")
         if "guides" in table:
             raise reader.fail("guides", "belongs to a plan with \"beauty\"; gkrender's "
                               "own renders carry their guides (render.guides)")

@@ -12,6 +12,10 @@ import subprocess
 import time
 
 _PR_SET_PDEATHSIG = 1
+try:  # looked up here: the child of a threaded worker must not dlopen
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):
+    _prctl = None
 
 
 class TaskFailed(Exception):
@@ -23,35 +27,22 @@ def _die_with_parent() -> None:
     worker dies (a killed worker must not leave a render that finishes and
     writes later, beside the retry). gkrender and gkdenoise remove their
     temporaries on SIGTERM."""
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
+    if _prctl is not None:
+        _prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def worker_threads() -> int:
-    """The threads of the worker's slot, or 1 outside a worker."""
-    try:
-        from distributed import get_worker
-
-        worker = get_worker()
-    except (ImportError, ValueError):
-        return 1
-    state = getattr(worker, "state", None)
-    return int(getattr(state, "nthreads", None) or getattr(worker, "nthreads", 1) or 1)
-
-
-def run_task(key: str, argv_without_threads: list, *dependencies) -> dict:
-    """Runs one task; `dependencies` are the results of the tasks it waits
-    for (Dask passes them; only their completion matters). Returns the
-    task's timing and output sizes for the shot's report."""
-    threads = worker_threads()
+def run_task(key: str, argv_without_threads: list, threads: int, *dependencies) -> dict:
+    """Runs one task with `threads` threads (the cores its slot holds);
+    `dependencies` are the results of the tasks it waits for (Dask passes
+    them; only their completion matters). Returns the task's timing for the
+    shot's report. The process gets a session of its own, so that a Ctrl-C
+    meant for gkshot or a worker does not make it write a partial frame."""
     argv = [argv_without_threads[0], "--threads", str(threads)] + list(
         argv_without_threads[1:])
     start = time.monotonic()
     process = subprocess.run(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True, preexec_fn=_die_with_parent)
+                             text=True, preexec_fn=_die_with_parent,
+                             start_new_session=True)
     seconds = time.monotonic() - start
     if process.returncode != 0:
         tail = "\n".join(process.stderr.strip().splitlines()[-15:])
