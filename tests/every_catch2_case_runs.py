@@ -28,6 +28,9 @@ def main() -> int:
     unreached = 0
     for exe in executables:
         every = names([exe, "*,[.]"])
+        if not every:
+            print(f"FAIL: {exe} lists no test cases (does it start?)")
+            unreached += 1
         reached: set[str] = set()
         entries = [t for t in tests if t.get("command", [""])[0] == exe]
         for test in entries:

@@ -29,11 +29,15 @@ struct HalfSums {
     float gradient_sum[3]   = {};
     int samples = 0, collided = 0, surface_hits = 0;
     int motion_count[2] = {};
+    int unused          = 0; // the tail padding, named so that files hold no stray bytes
 
     /// `a` then `b`, field by field: the one order in which halves combine.
     friend HalfSums operator+(const HalfSums& a, const HalfSums& b);
 };
 static_assert(std::is_trivially_copyable_v<HalfSums>);
+static_assert(sizeof(HalfSums) ==
+                  23 * sizeof(double) + 6 * sizeof(float) + 6 * sizeof(int),
+              "HalfSums has padding that its files would carry");
 
 /// Light of the samples whose first scattering fell in one depth bin.
 struct DeepBin {

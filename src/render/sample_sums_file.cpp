@@ -142,6 +142,8 @@ bool write_half_sums(const SampleSums& sums, const HalfRenderHeader& header,
         ok =
             std::fwrite(&sums.pixels[p].half[half], sizeof(HalfSums), 1, file.get()) == 1;
     ok = std::fflush(file.get()) == 0 && ok;
+    // A network filesystem may report a failed write only at close.
+    ok = std::fclose(file.release()) == 0 && ok;
     if (!ok) error = std::strerror(errno);
     return ok;
 }
@@ -150,6 +152,23 @@ bool read_half_header(const std::string& path, HalfRenderHeader& header,
                       std::string& error)
 {
     return bool(open_half(path, header, error));
+}
+
+bool half_file_is_whole(const std::string& path, std::string& error)
+{
+    HalfRenderHeader header;
+    File file = open_half(path, header, error);
+    if (!file) return false;
+    const long records = std::ftell(file.get());
+    std::fseek(file.get(), 0, SEEK_END);
+    const long expected =
+        records + long(size_t(header.width) * header.height * sizeof(HalfSums));
+    if (records < 0 || std::ftell(file.get()) != expected) {
+        error = Strutil::fmt::format("'{}' holds {} bytes, not the {} its header gives",
+                                     path, std::ftell(file.get()), expected);
+        return false;
+    }
+    return true;
 }
 
 bool read_half_sums(const std::string& path, const HalfRenderHeader& header,

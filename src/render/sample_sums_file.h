@@ -39,6 +39,9 @@ bool write_half_sums(const SampleSums& sums, const HalfRenderHeader& header,
 bool read_half_header(const std::string& path, HalfRenderHeader& header,
                       std::string& error);
 
+/// True if `path`'s size is what its header says; false with `error` set.
+bool half_file_is_whole(const std::string& path, std::string& error);
+
 /// Reads `path`'s sums into `sums.pixels[*].half[header.half]`; `sums` must
 /// already have the header's size. Checks that the file is whole.
 bool read_half_sums(const std::string& path, const HalfRenderHeader& header,

@@ -135,8 +135,7 @@ bool render_half(const Options& o, const SceneDesc& desc, const Scene& scene, in
     OutputBatch batch;
     std::string error;
     auto whole = [](const std::string& written, std::string& problem) {
-        HalfRenderHeader back;
-        return read_half_header(written, back, problem);
+        return half_file_is_whole(written, problem);
     };
     if (!write_half_sums(sums, header, batch.add(o.output, whole), error) ||
         !batch.commit(error))
