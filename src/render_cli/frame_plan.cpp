@@ -171,15 +171,15 @@ void take_cameras_from_exr(SceneDesc& desc, const Options& o,
                 keyed.push_back(neighbour);
     std::sort(keyed.begin(), keyed.end());
     keyed.erase(std::unique(keyed.begin(), keyed.end()), keyed.end());
-    // A neighbour that is no camera of this shot (a slate, a file still
-    // being written, another size) is left out: the motion then holds.
-    const std::vector<int>& rendered = frames;
-    CameraKeys& keys                 = desc.camera_keys;
-    int first                        = 0;
-    bool any                         = false;
+    // The first rendered frame sets the size. A neighbour that is no camera
+    // of this shot (a slate, a file still being written, another size) is
+    // left out: the motion towards it then holds.
+    const int first  = *std::min_element(frames.begin(), frames.end());
+    desc.camera      = read_exr_camera(substitute_frame(o.camera_from, first));
+    CameraKeys& keys = desc.camera_keys;
     for (int frame : keyed) {
         const bool neighbour =
-            std::find(rendered.begin(), rendered.end(), frame) == rendered.end();
+            std::find(frames.begin(), frames.end(), frame) == frames.end();
         const std::string path = substitute_frame(o.camera_from, frame);
         CameraDesc camera;
         try {
@@ -188,19 +188,14 @@ void take_cameras_from_exr(SceneDesc& desc, const Options& o,
             if (neighbour) continue;
             throw;
         }
-        const bool other_size = any && (camera.width != desc.camera.width ||
-                                        camera.height != desc.camera.height);
+        const bool other_size =
+            camera.width != desc.camera.width || camera.height != desc.camera.height;
         if (other_size && neighbour) continue;
         if (other_size)
             fail(Strutil::fmt::format("--camera-from: '{}' is {}x{}, but frame {} was "
                                       "{}x{}: the frames of a shot have one size",
                                       path, camera.width, camera.height, first,
                                       desc.camera.width, desc.camera.height));
-        if (!any) {
-            desc.camera = camera;
-            first       = frame;
-            any         = true;
-        }
         keys.position.add(frame, camera.position);
         keys.target.add(frame, camera.target);
         keys.up.add(frame, camera.up);
